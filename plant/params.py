@@ -1,0 +1,660 @@
+"""The plant's parameter set: one frozen, validated :class:`PlantParams`.
+
+Seed: R. Wells, "Kinetics and Muscle Modeling of a Single Degree of Freedom
+Joint, Part I: Mechanics" (2003), ``/work/shared/seed/000_13617814f67c44b2.txt``;
+equation numbers below are the seed's.  ``seed-notes item N`` refers to
+``/work/shared/docs/seed-notes.md``.  Every default is a field of
+:class:`PlantParams` below (the one place they live), with its unit and reason
+in the field's metadata; ``docs/parameters.md`` tabulates them and the derived
+values.
+
+Units: the field name carries the unit (``_m``, ``_kg``, ``_s``, ``_ms``,
+``_cm``, ``_gf``, ``_rad``...).  Joint quantities are SI; muscle quantities are
+in the seed's gram-force / cm / s (seed-notes item 12).  The kernel arrays
+(:meth:`PlantParams.kernel_arrays`) follow ``plant/layout.py`` exactly,
+including its units (time constants there are in seconds).
+
+The module imports nothing from ``neuroevo``: refusals raise
+:class:`PlantParamsError` (a ``ValueError``) with a one-line message naming the
+key, e.g. ``plant parameter 'mass_kg': must be > 0, got -1.0``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import numbers
+from dataclasses import dataclass, field
+from typing import Any, Literal, NamedTuple
+
+import numpy as np
+
+from plant import layout as L
+
+__all__ = [
+    "PlantParams", "PlantParamsError", "PlantArrays",
+    "FIBRE_TYPES", "FIBRE_DIAMETER_UM", "TYPE_S", "TYPE_FR", "TYPE_FF",
+    "GF_TO_N", "SIGMA_MAX_GF_PER_CM2", "KMIN_FLOOR",
+    "fibres_per_unit", "k_min_for", "c0_for", "v_max_for", "k_sec0", "k_pec0",
+    "a_eff_cm2", "moment_of_inertia", "l_com", "round_half_up",
+]
+
+# ---- constants of the seed ----------------------------------------------------
+TYPE_S, TYPE_FR, TYPE_FF = 0, 1, 2
+FIBRE_TYPES = ("S", "FR", "FF")
+#: average fibre diameters [um], seed text after (23b)
+FIBRE_DIAMETER_UM = (17.0, 50.0, 94.0)
+#: (26) coefficients [um^2 per S-fibre count]: per-fibre areas pi d^2/4 of (23b)
+#: (227, 1963, 6940) times the fibre-count ratios of (25) (1, 0.46, 0.26).
+EQ26_COEFF_UM2 = (227.0, 903.0, 1804.0)
+#: fibres per FR / FF unit relative to an S unit, (25b), (25a)
+EQ25_RATIO = (1.0, 0.46, 0.26)
+#: maximum contractile stress T_Cmax per area [gf/cm^2], sec. III.A and (22)
+#: ("about 2 kg/cm^2"); with a = 4 gf it gives (23a)'s 2e-3/k cm^2.
+SIGMA_MAX_GF_PER_CM2 = 2000.0
+#: newtons per gram-force (seed (12) text: "multiply by 9.807e-3")
+GF_TO_N = 9.807e-3
+#: (29) needs k > 0.1 (seed-notes item 8)
+KMIN_FLOOR = 0.1
+_UM2_PER_CM2 = 1.0e8
+
+
+class PlantParamsError(ValueError):
+    """A refused plant parameter: one line naming the key and what was expected."""
+
+
+class PlantArrays(NamedTuple):
+    """Kernel arrays of one parameter set, laid out per ``plant/layout.py``.
+
+    pj:  ``(NPJ,)`` float64, joint / scalar parameters (``PJ_*``), SI.
+    pmu: ``(n_mu, NPMU)`` float64, per-motor-unit parameters (``PMU_*``), gf/cm/s.
+    pm:  ``(2, NPM)`` float64, per-muscle parameters (``PM_*``), gf/cm.
+    """
+    pj: np.ndarray
+    pmu: np.ndarray
+    pm: np.ndarray
+
+
+# ---- the seed's formulas as small pure functions ---------------------------------
+
+def round_half_up(x: float) -> int:
+    """Round to the nearest integer, halves up (not Python's banker's rounding)."""
+    return int(math.floor(x + 0.5))
+
+
+def _type_index(fibre_type: int | str) -> int:
+    if isinstance(fibre_type, str):
+        return FIBRE_TYPES.index(fibre_type)
+    return int(fibre_type)
+
+
+def a_eff_cm2(k: float, a_gf: float = 4.0) -> float:
+    """Effective fibre area [cm^2] of a unit or muscle with force constant k, (23a).
+
+    A_eff = a / (2000 gf/cm^2 * k) = 2e-3 / k cm^2 for a = 4 gf.
+    """
+    return a_gf / (SIGMA_MAX_GF_PER_CM2 * k)  # seed (23a)
+
+
+def fibres_per_unit(mix: tuple[int, int, int], k_w: float,
+                    a_gf: float = 4.0) -> tuple[int, int, int]:
+    """Fibres per motor unit (n_S, n_FR, n_FF) for a muscle's unit mix, (26), (25).
+
+    mix: (G_S, G_FR, G_FF) numbers of S, FR, FF units in the muscle.
+    k_w: whole-muscle k_min [-].  a_gf: Hill a [gf] (the seed's 2e5 is 5e4 * a).
+
+    n_S = ceil(A_eff / (227 G_S + 903 G_FR + 1804 G_FF)) with A_eff of (23a) in
+    um^2 (the seed "rounds up", giving 169 for 5 S + 2 FR + 1 FF at k_w = 0.25);
+    n_FR = round(0.46 n_S), n_FF = round(0.26 n_S), rounded half up (the seed's
+    "rounding to an integer": 77.74 -> 78, 43.94 -> 44; floor would give 77, 43;
+    ceil also gives 78, 44 here but not in general).  Returns 0 for a type whose
+    fibre count rounds to 0 (the caller refuses it).
+    """
+    g = tuple(int(x) for x in mix)
+    denom = sum(c * n for c, n in zip(EQ26_COEFF_UM2, g))
+    if denom <= 0:
+        raise ValueError("fibres_per_unit: the mix has no motor units")
+    a_eff_um2 = a_eff_cm2(k_w, a_gf) * _UM2_PER_CM2          # seed (23a): 2e5/k_w um^2
+    n_s = math.ceil(a_eff_um2 / denom)                      # seed (26), rounded up
+    n_fr = round_half_up(EQ25_RATIO[TYPE_FR] * n_s)         # seed (25b)
+    n_ff = round_half_up(EQ25_RATIO[TYPE_FF] * n_s)         # seed (25a)
+    return (n_s, n_fr, n_ff)
+
+
+def k_min_for(n_fibres: int, fibre_type: int | str, a_gf: float = 4.0) -> float:
+    """k_min [-] of a unit of ``n_fibres`` fibres of one type, (24a).
+
+    k_min = a / (2000 gf/cm^2 * n pi d^2 / 4) = 8e5 / (pi n d^2) for a = 4 gf,
+    d in um.  fibre_type: "S"/"FR"/"FF" or 0/1/2.
+    """
+    d = FIBRE_DIAMETER_UM[_type_index(fibre_type)]
+    area_cm2 = n_fibres * math.pi * d * d / 4.0 / _UM2_PER_CM2   # A_MU, text before (24a)
+    return a_gf / (SIGMA_MAX_GF_PER_CM2 * area_cm2)                # seed (24a)
+
+
+def c0_for(k_min: float, a_gf: float = 4.0) -> float:
+    """Nominal force constant C0 = T_Cmax = a / k_min [gf], (24b)."""
+    return a_gf / k_min  # seed (24b)
+
+
+def v_max_for(k_min: float, b: float) -> float:
+    """Maximum shortening speed v_max = b / k_min, (21)-(22); same unit as b."""
+    return b / k_min  # seed (21), (22)
+
+
+def k_sec0(k_min: float, c0_gf: float, b_cm_per_s: float, tau_B_s: float) -> float:
+    """SEC stiffness constant K_SEC0 [gf/cm], (34).
+
+    K_SEC0 = (1 + 16 k_min) / (b tau_B) * C0 / 16, b [cm/s], tau_B [s], C0 [gf].
+    """
+    return (1.0 + 16.0 * k_min) / (b_cm_per_s * tau_B_s) * c0_gf / 16.0  # seed (34)
+
+
+def k_pec0(alpha: float, beta_gf_per_cm2: float, k_w: float, l0_cm: float,
+           a_gf: float = 4.0) -> float:
+    """PEC stiffness constant K_PEC0 = alpha beta A_eff / l0 [gf/cm], (15c), (23a)."""
+    return alpha * beta_gf_per_cm2 * a_eff_cm2(k_w, a_gf) / l0_cm  # seed (15c)
+
+
+def l_com(L1: float, L3: float, L4: float) -> float:
+    """Pivot -> centre of mass [m] (seed text before (4c)): (L1 + L4 - L3)/2."""
+    return (L1 + L4 - L3) / 2.0
+
+
+def moment_of_inertia(mass: float, L1: float, L3: float, L4: float, r: float) -> float:
+    """Moment of inertia of the limb about the pivot [kg m^2] (seed-notes item 7).
+
+    A homogeneous cylinder of radius r [m] spanning -L3 .. L1 + L4 [m]:
+    I_j = m [(L3^2 - L3 (L1+L4) + (L1+L4)^2)/3 + r^2/4]  (the seed's (6) swaps
+    the segments; this is I_com + m L_com^2 by the parallel-axis theorem).
+    """
+    s = L1 + L4
+    return mass * ((L3 * L3 - L3 * s + s * s) / 3.0 + r * r / 4.0)  # seed-notes item 7
+
+
+# ---- the parameter set ----------------------------------------------------------------
+
+def _p(default, unit: str, reason: str, kind: str = "float", check=None):
+    """A field with its unit, reason and validation rule in the metadata."""
+    return field(default=default,
+                 metadata={"unit": unit, "reason": reason, "kind": kind, "check": check})
+
+
+_POS = ("gt", 0.0)
+_NONNEG = ("ge", 0.0)
+
+
+@dataclass(frozen=True)
+class PlantParams:
+    """One frozen, validated parameter set of the plant (seed sec. II-IV).
+
+    Construct with keyword arguments or :meth:`from_dict`; every field has a
+    documented default, so ``PlantParams()`` is the reference plant.  Invalid
+    values raise :class:`PlantParamsError` naming the key.  Derived quantities
+    (fibres per unit, k_min, C0, K_SEC0, K_PEC0, I_j, ...) are computed from the
+    seed's formulas on first use and cached; :meth:`kernel_arrays` gives the
+    arrays of ``plant/layout.py``.
+    """
+
+    # --- integration ---
+    dt_s: float = _p(0.010, "s", "plant step; seed sec. IV.A: 'a dt of 10 msec should be "
+                     "adequate' (and the desensitization block (39) runs at 10 ms)",
+                     check=("interval_oc", 0.0, 0.1))
+    g_m_per_s2: float = _p(9.807, "m/s^2", "gravity, seed fig. 1 caption", check=_NONNEG)
+    # --- geometry and mass (seed-notes item 10: not given by the seed) ---
+    L1_m: float = _p(0.025, "m", "our choice: pivot -> muscle-1 insertion; muscle 1 spans "
+                     "[L2-L1, L2+L1] = [0.175, 0.225] m, so the seed's 20 cm worked l0 is mid-range",
+                     check=_POS)
+    L2_m: float = _p(0.20, "m", "our choice: pivot -> muscle origins; = the seed's worked "
+                     "l0 = 20 cm so both muscles rest at mid-range", check=_POS)
+    L3_m: float = _p(0.025, "m", "our choice: pivot -> muscle-2 insertion behind the pivot; "
+                     "= L1 for a symmetric pair, range [0.175, 0.225] m", check=_POS)
+    L4_m: float = _p(0.275, "m", "our choice: muscle-1 insertion -> limb tip; limb length "
+                     "L1+L3+L4 = 0.325 m, a small-animal forelimb", check=_POS)
+    radius_m: float = _p(0.01, "m", "our choice: limb (cylinder) radius, fig. 1", check=_POS)
+    mass_kg: float = _p(0.03, "kg", "our choice: 30 g limb, so that the seed's 16 gf muscles "
+                        "times f = 40 give several times the peak weight torque", check=_POS)
+    # --- joint spring (1) and the range ends ---
+    K_s_Nm_per_rad: float = _p(4.0, "N m/rad", "our choice: K_s chi = 0.14 N m, 3.5x the peak "
+                               "weight torque and ~20x muscle 2's torque at pi - chi; natural "
+                               "period 2 pi sqrt(I_j/K_s) = 91 ms (9 steps)", check=_NONNEG)
+    B_s_Nms_per_rad: float = _p(0.012, "N m s/rad", "our choice: B_s dt / I_j = 0.14 <= 0.2 "
+                                "(seed-notes item 19: the damping is explicit over a step)",
+                                check=_NONNEG)
+    chi_rad: float = _p(0.035, "rad", "seed sec. II: 'for example, 2 degrees or 0.035 radians'",
+                        check=("interval_oo", 0.0, math.pi / 4))
+    stop_at_zero: bool = _p(True, "-", "addition (seed-notes item 11): a mirror of the (1) "
+                            "spring (same K_s, B_s) for theta < chi, so theta stays in (0, pi)",
+                            kind="bool")
+    # --- muscles ---
+    force_multiplier: float = _p(40.0, "-", "f of (41); our choice: peak muscle torque "
+                                 "L1 f 16 gf = 0.157 N m is 3.9x the peak weight torque "
+                                 "m g L_com = 0.040 N m (seed-notes item 19: several times, "
+                                 "not hundreds)", check=_POS)
+    k_w: float = _p(0.25, "-", "whole-muscle k_min, seed's example for (26) (seed range "
+                    "0.15 < k_w < 0.25)", check=("interval_oo", 0.0, 1.0))
+    mix_1_S: int = _p(5, "units", "seed's example mix for (26): 5 S + 2 FR + 1 FF",
+                      kind="int", check=_NONNEG)
+    mix_1_FR: int = _p(2, "units", "seed's example mix", kind="int", check=_NONNEG)
+    mix_1_FF: int = _p(1, "units", "seed's example mix", kind="int", check=_NONNEG)
+    mix_2_S: int = _p(5, "units", "seed's example mix (muscle 2 mirrors muscle 1)",
+                      kind="int", check=_NONNEG)
+    mix_2_FR: int = _p(2, "units", "seed's example mix", kind="int", check=_NONNEG)
+    mix_2_FF: int = _p(1, "units", "seed's example mix", kind="int", check=_NONNEG)
+    l0_1_cm: float = _p(20.0, "cm", "seed's worked example (l0 = 20 cm), mid-range of muscle 1",
+                        check=_POS)
+    l0_2_cm: float = _p(20.0, "cm", "seed's worked example (l0 = 20 cm), mid-range of muscle 2",
+                        check=_POS)
+    hill_a_gf: float = _p(4.0, "gf", "Hill a, seed (20) text ('toad value' a = 4 grams)",
+                          check=_POS)
+    hill_b_per_l0: float = _p(0.2, "l0/s", "Hill b = 0.2 l0 per s (l0 in cm gives cm/s), "
+                              "seed (20) text", check=_POS)
+    alpha_pec: float = _p(12.0, "-", "PEC exponent alpha of (12), seed ballpark", check=_POS)
+    beta_pec_gf_per_cm2: float = _p(8.3, "gf/cm^2", "beta of (12), seed ballpark", check=_POS)
+    alpha_sec_per_cm: float = _p(1.0, "1/cm", "our choice (seed gives none, (18a)): a unit's "
+                                 "SEC stretch at full tension is C0/K_SEC0 = 0.1-0.4 cm, so "
+                                 "alpha_s = 1/cm makes the tendon mildly nonlinear there, the "
+                                 "same order as the PEC's alpha/l0 = 0.6/cm", check=_POS)
+    tau_B_S_ms: float = _p(150.0, "ms", "S-unit Hill time constant for (34), seed text "
+                           "before (34)", check=_POS)
+    tau_B_FR_ms: float = _p(85.0, "ms", "FR-unit Hill time constant for (34), seed text",
+                            check=_POS)
+    tau_B_FF_ms: float = _p(64.0, "ms", "FF-unit Hill time constant for (34), seed text",
+                            check=_POS)
+    tau_S_ms: float = _p(35.0, "ms", "contraction time constant of (11)/(38) for S units; "
+                         "seed sec. III.A: 3 to 3.5x the fast 10 ms (seed-notes item 9): "
+                         "we take 3.5x", check=_POS)
+    tau_FR_ms: float = _p(10.0, "ms", "contraction time constant for FR units: sec. III.A "
+                          "(~10 ms for fast fibres) and sec. IV.C (end plate 10 ms) agree",
+                          check=_POS)
+    tau_FF_ms: float = _p(10.0, "ms", "contraction time constant for FF units (as FR)",
+                          check=_POS)
+    desens_volley_aps: int = _p(20, "APs", "volley length n that desensitizes; eps = 2^(1-n) "
+                                "of (39) as resolved in seed-notes item 1 (seed: 10 to 20 APs; "
+                                "its eps for 20 APs is 2e-6 = 2^-19)", kind="int",
+                                check=("interval_cc", 1, 50))
+    # --- numerical scheme ---
+    dprime: Literal["analytic", "finite_difference"] = _p(
+        "analytic", "-", "D' of (46): the seed's analytic derivative (chain rule of the "
+        "scheme, seed-notes item 17) or a finite difference (issue 2)", kind="choice",
+        check=("choice", ("analytic", "finite_difference")))
+    fd_h_rad: float = _p(1e-6, "rad", "finite-difference step for D' (our choice)",
+                         check=("interval_oc", 0.0, 0.01))
+    # --- obstacle (issue 2) ---
+    obstacle_enabled: bool = _p(False, "-", "an obstacle is an experiment option; off by default",
+                                kind="bool")
+    obstacle_angle_rad: float = _p(1.0, "rad", "our choice: contact angle, inside (chi, pi - chi)",
+                                   check=("interval_oo", 0.0, math.pi))
+    obstacle_dir: int = _p(1, "-", "+1: the obstacle occupies theta > angle; -1: theta < angle",
+                           kind="int", check=("choice", (1, -1)))
+    obstacle_stiffness_Nm_per_rad: float = _p(5.0, "N m/rad", "our choice: the peak muscle "
+                                              "torque 0.157 N m indents it by 0.03 rad",
+                                              check=_NONNEG)
+    obstacle_damping_Nms_per_rad: float = _p(0.012, "N m s/rad", "our choice: as B_s "
+                                             "(damping dt / I_j = 0.14)", check=_NONNEG)
+    obstacle_arm_m: float | None = _p(None, "m", "pivot -> contact point; None means the limb "
+                                      "tip, L1 + L4", kind="float_or_none", check=_POS)
+    # --- afferent gains (Part II is not in the seed; our choices, see docs/parameters.md) ---
+    gain_Ia_velocity_Hz_per_m_per_s: float = _p(
+        800.0, "Hz/(m/s)", "dl/dt at 5 rad/s joint speed is ~ L1 L2 / l * 5 = 0.125 m/s -> 100 Hz",
+        check=_NONNEG)
+    gain_Ia_stretch_Hz_per_m: float = _p(
+        2000.0, "Hz/m", "full stretch l - l0 = 0.025 m -> 50 Hz (an admixture on the velocity)",
+        check=_NONNEG)
+    gain_Ib_Hz_per_N: float = _p(
+        30.0, "Hz/N", "muscle force up to f a/k_w = 6.3 N -> 188 Hz; 1 N -> 30 Hz", check=_NONNEG)
+    gain_II_Hz_per_m: float = _p(
+        8000.0, "Hz/m", "full stretch 0.025 m -> 200 Hz; 0.2 rad of joint motion "
+        "(~5 mm) -> 40 Hz", check=_NONNEG)
+    gain_III_Hz_per_m: float = _p(
+        8000.0, "Hz/m", "bulge (l0 - x1)+ up to ~0.026 m at the shortest muscle -> ~200 Hz",
+        check=_NONNEG)
+    gain_joint_Hz_per_rad_per_s: float = _p(
+        20.0, "Hz/(rad/s)", "5 rad/s -> 100 Hz, 10 rad/s saturates", check=_NONNEG)
+    gain_noci_pi_Hz_per_Nm: float = _p(
+        1400.0, "Hz/(N m)", "rate proportional to T_s of (1) (seed sec. II); K_s chi = 0.14 N m "
+        "-> 196 Hz at the bottom of the zone", check=_NONNEG)
+    gain_noci_0_Hz_per_rad: float = _p(
+        5700.0, "Hz/rad", "rate proportional to (chi - theta)u(chi - theta) (seed sec. II); "
+        "chi = 0.035 rad deep -> 200 Hz", check=_NONNEG)
+    gain_cutaneous_Hz_per_N: float = _p(
+        400.0, "Hz/N", "peak muscle torque against an obstacle at the tip gives 0.157/0.3 = "
+        "0.52 N -> 200 Hz; a 0.1 N touch -> 40 Hz", check=_NONNEG)
+    rate_max_hz: float = _p(200.0, "Hz", "afferent rates are clipped to this (our choice)",
+                            check=_POS)
+
+    # ---------------------------------------------------------------- validation
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            object.__setattr__(self, f.name, _coerce(f, getattr(self, f.name)))
+        self._validate_relations()
+
+    def _validate_relations(self) -> None:
+        L1, L2, L3 = self.L1_m, self.L2_m, self.L3_m
+        if not L1 < L2:
+            _fail("L1_m", f"must be < L2_m = {L2!r} (geometry (3) needs L2 > L1)", L1)
+        if not L3 < L2:
+            _fail("L3_m", f"must be < L2_m = {L2!r} (geometry (3) needs L2 > L3)", L3)
+        for m, (key, half) in enumerate((("l0_1_cm", L1), ("l0_2_cm", L3)), start=1):
+            lo, hi = 100.0 * (L2 - half), 100.0 * (L2 + half)
+            v = getattr(self, key)
+            if not lo <= v <= hi:
+                _fail(key, f"must lie in muscle {m}'s geometric length range "
+                      f"[{lo:.6g}, {hi:.6g}] cm", v)
+        for m in (1, 2):
+            mix = self.mix(m)
+            if sum(mix) == 0:
+                raise PlantParamsError(
+                    f"plant parameter 'mix_{m}_S': muscle {m} has no motor units "
+                    f"(mix_{m}_S + mix_{m}_FR + mix_{m}_FF must be >= 1)")
+            n = fibres_per_unit(mix, self.k_w, self.hill_a_gf)
+            for t, name in enumerate(FIBRE_TYPES):
+                if mix[t] == 0:
+                    continue
+                if n[t] < 1:
+                    raise PlantParamsError(
+                        f"plant parameter 'mix_{m}_{name}': muscle {m} has too many units "
+                        f"({sum(mix)}) for k_w = {self.k_w!r}: its {name} units would get "
+                        f"{n[t]} fibres (seed (25), (26)); use fewer units")
+                km = k_min_for(n[t], t, self.hill_a_gf)
+                if not km > KMIN_FLOOR:
+                    raise PlantParamsError(
+                        f"plant parameter 'k_w': gives k_min = {km:.4g} for muscle {m}'s "
+                        f"{name} units (mix_{m}_* = {mix}), must be > {KMIN_FLOOR} "
+                        f"(seed (29)); raise k_w or add units to muscle {m}")
+        ij = self.I_j_kgm2
+        for key in ("B_s_Nms_per_rad", "obstacle_damping_Nms_per_rad"):
+            r = getattr(self, key) * self.dt_s / ij
+            if r > 0.5:
+                _fail(key, f"must keep damping * dt_s / I_j <= 0.5 (explicit damping over a "
+                      f"step, seed-notes item 19; I_j = {ij:.4g} kg m^2, ratio {r:.3g})",
+                      getattr(self, key))
+        if self.obstacle_arm_m is not None and self.obstacle_arm_m > self.L1_m + self.L4_m:
+            _fail("obstacle_arm_m", f"must be <= L1_m + L4_m = {self.L1_m + self.L4_m!r} "
+                  "(a point on the limb)", self.obstacle_arm_m)
+
+    # ------------------------------------------------------------ dict round trip
+    def to_dict(self) -> dict[str, Any]:
+        """All fields as a flat, JSON-serialisable dict (exact round trip)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "PlantParams":
+        """Build from a flat dict of field names; missing keys take their defaults.
+
+        Unknown keys, wrong types and invalid values raise :class:`PlantParamsError`.
+        """
+        if not isinstance(d, dict):
+            raise PlantParamsError(f"plant parameters: expected a mapping, got {type(d).__name__}")
+        names = {f.name for f in dataclasses.fields(cls)}
+        for k in d:
+            if k not in names:
+                raise PlantParamsError(f"plant parameter {k!r}: unknown key")
+        return cls(**d)
+
+    @classmethod
+    def field_docs(cls) -> list[tuple[str, Any, str, str]]:
+        """(key, default, unit, reason) of every field, in declaration order."""
+        return [(f.name, f.default, f.metadata["unit"], f.metadata["reason"])
+                for f in dataclasses.fields(cls)]
+
+    # ---------------------------------------------------------------- motor units
+    def mix(self, muscle: int) -> tuple[int, int, int]:
+        """(G_S, G_FR, G_FF) of muscle 1 or 2."""
+        return tuple(getattr(self, f"mix_{muscle}_{t}") for t in FIBRE_TYPES)
+
+    def fibres(self, muscle: int) -> tuple[int, int, int]:
+        """Fibres per unit (n_S, n_FR, n_FF) of muscle 1 or 2, (26), (25)."""
+        return fibres_per_unit(self.mix(muscle), self.k_w, self.hill_a_gf)
+
+    @functools.cached_property
+    def n_mu(self) -> int:
+        """Total number of motor units (both muscles)."""
+        return sum(self.mix(1)) + sum(self.mix(2))
+
+    @functools.cached_property
+    def _unit_table(self) -> dict[str, np.ndarray]:
+        muscle, typ, nfib = [], [], []
+        for m in (1, 2):
+            mix, n = self.mix(m), self.fibres(m)
+            for t in range(3):
+                muscle += [m - 1] * mix[t]
+                typ += [t] * mix[t]
+                nfib += [n[t]] * mix[t]
+        kmin = [k_min_for(n, t, self.hill_a_gf) for n, t in zip(nfib, typ)]
+        tab = {
+            "muscle": np.array(muscle, dtype=np.int64),
+            "type": np.array(typ, dtype=np.int64),
+            "n_fibres": np.array(nfib, dtype=np.int64),
+            "k_min": np.array(kmin, dtype=np.float64),
+        }
+        tab["c0_gf"] = self.hill_a_gf / tab["k_min"]                        # seed (24b)
+        l0 = np.array([self.l0_1_cm, self.l0_2_cm])[tab["muscle"]]
+        tab["l0_cm"] = l0
+        tab["b_cm_per_s"] = self.hill_b_per_l0 * l0                          # seed (20) text
+        tau_b = np.array([self.tau_B_S_ms, self.tau_B_FR_ms, self.tau_B_FF_ms]) * 1e-3
+        tab["k_sec0_gf_per_cm"] = np.array([
+            k_sec0(k, c, b, tau_b[t]) for k, c, b, t in
+            zip(tab["k_min"], tab["c0_gf"], tab["b_cm_per_s"], typ)])        # seed (34)
+        tau = np.array([self.tau_S_ms, self.tau_FR_ms, self.tau_FF_ms]) * 1e-3
+        tab["tau_s"] = tau[tab["type"]]
+        for v in tab.values():
+            v.setflags(write=False)
+        return tab
+
+    @property
+    def mu_muscle(self) -> np.ndarray:
+        """``(n_mu,)`` int64: 0 for muscle 1, 1 for muscle 2 (read-only)."""
+        return self._unit_table["muscle"]
+
+    @property
+    def mu_type(self) -> np.ndarray:
+        """``(n_mu,)`` int64: 0 S, 1 FR, 2 FF (read-only)."""
+        return self._unit_table["type"]
+
+    @property
+    def mu_n_fibres(self) -> np.ndarray:
+        """``(n_mu,)`` int64 fibres per unit, (26), (25)."""
+        return self._unit_table["n_fibres"]
+
+    @property
+    def mu_k_min(self) -> np.ndarray:
+        """``(n_mu,)`` float64 k_min per unit [-], (24a)."""
+        return self._unit_table["k_min"]
+
+    @property
+    def mu_c0_gf(self) -> np.ndarray:
+        """``(n_mu,)`` float64 nominal C0 per unit [gf], (24b)."""
+        return self._unit_table["c0_gf"]
+
+    @property
+    def mu_k_sec0_gf_per_cm(self) -> np.ndarray:
+        """``(n_mu,)`` float64 K_SEC0 per unit [gf/cm], (34)."""
+        return self._unit_table["k_sec0_gf_per_cm"]
+
+    @property
+    def mu_v_max_cm_per_s(self) -> np.ndarray:
+        """``(n_mu,)`` float64 maximum shortening speed b/k_min [cm/s], (21)."""
+        return self._unit_table["b_cm_per_s"] / self._unit_table["k_min"]
+
+    @property
+    def mu_tau_s(self) -> np.ndarray:
+        """``(n_mu,)`` float64 contraction time constant of (11)/(38) [s]."""
+        return self._unit_table["tau_s"]
+
+    # ------------------------------------------------------------- derived scalars
+    @property
+    def k_pec0_gf_per_cm(self) -> tuple[float, float]:
+        """K_PEC0 of muscles 1 and 2 [gf/cm], (15c) with A_eff of (23a)."""
+        return tuple(k_pec0(self.alpha_pec, self.beta_pec_gf_per_cm2, self.k_w, l0,
+                            self.hill_a_gf) for l0 in (self.l0_1_cm, self.l0_2_cm))
+
+    @property
+    def max_force_gf(self) -> tuple[float, float]:
+        """Sum of nominal C0 over each muscle's units [gf] (seed: ~ a/k_w = 16 g)."""
+        c0, mus = self.mu_c0_gf, self.mu_muscle
+        return (float(c0[mus == 0].sum()), float(c0[mus == 1].sum()))
+
+    @property
+    def L_com_m(self) -> float:
+        """Pivot -> centre of mass [m]: (L1 + L4 - L3)/2 (seed, before (4c))."""
+        return l_com(self.L1_m, self.L3_m, self.L4_m)
+
+    @property
+    def I_j_kgm2(self) -> float:
+        """Moment of inertia about the pivot [kg m^2], seed-notes item 7."""
+        return moment_of_inertia(self.mass_kg, self.L1_m, self.L3_m, self.L4_m, self.radius_m)
+
+    @property
+    def rho1(self) -> float:
+        """(L2 - L1)/(L2 + L1), seed sec. V.C."""
+        return (self.L2_m - self.L1_m) / (self.L2_m + self.L1_m)
+
+    @property
+    def rho3(self) -> float:
+        """(L2 - L3)/(L2 + L3), seed sec. V.C."""
+        return (self.L2_m - self.L3_m) / (self.L2_m + self.L3_m)
+
+    @property
+    def desens_eps(self) -> float:
+        """eps of (39), 2^(1 - n) for n = desens_volley_aps (seed-notes item 1)."""
+        return 2.0 ** (1 - self.desens_volley_aps)
+
+    @property
+    def obstacle_arm_resolved_m(self) -> float:
+        """Pivot -> obstacle contact point [m]; the tip L1 + L4 when the field is None."""
+        return self.L1_m + self.L4_m if self.obstacle_arm_m is None else self.obstacle_arm_m
+
+    @property
+    def peak_weight_torque_Nm(self) -> float:
+        """m g L_com [N m], the weight torque (4c) at theta = pi/2."""
+        return self.mass_kg * self.g_m_per_s2 * self.L_com_m
+
+    @property
+    def peak_muscle_torque_Nm(self) -> tuple[float, float]:
+        """Upper bound of each muscle's torque (4a)/(4b) [N m]: arm * f * sum C0 (sin = 1)."""
+        f1, f2 = self.max_force_gf
+        k = self.force_multiplier * GF_TO_N
+        return (self.L1_m * k * f1, self.L3_m * k * f2)
+
+    # -------------------------------------------------------------- kernel arrays
+    def kernel_arrays(self) -> PlantArrays:
+        """The arrays of ``plant/layout.py`` for this parameter set.
+
+        Computed once per parameter set and cached; each call returns fresh
+        C-contiguous float64 copies (a caller may modify them freely).
+        """
+        pj, pmu, pm = self._kernel_master
+        return PlantArrays(pj.copy(), pmu.copy(), pm.copy())
+
+    @functools.cached_property
+    def _kernel_master(self) -> PlantArrays:
+        pj = np.zeros(L.NPJ, dtype=np.float64)
+        pj[L.PJ_DT] = self.dt_s
+        pj[L.PJ_L1] = self.L1_m
+        pj[L.PJ_L2] = self.L2_m
+        pj[L.PJ_L3] = self.L3_m
+        pj[L.PJ_L4] = self.L4_m
+        pj[L.PJ_MASS] = self.mass_kg
+        pj[L.PJ_G] = self.g_m_per_s2
+        pj[L.PJ_LCOM] = self.L_com_m
+        pj[L.PJ_IJ] = self.I_j_kgm2
+        pj[L.PJ_KS] = self.K_s_Nm_per_rad
+        pj[L.PJ_BS] = self.B_s_Nms_per_rad
+        pj[L.PJ_CHI] = self.chi_rad
+        pj[L.PJ_FMULT] = self.force_multiplier
+        pj[L.PJ_GF_TO_N] = GF_TO_N
+        pj[L.PJ_RHO1] = self.rho1
+        pj[L.PJ_RHO3] = self.rho3
+        pj[L.PJ_DESENS_EPS] = self.desens_eps
+        pj[L.PJ_DPRIME_FD] = 1.0 if self.dprime == "finite_difference" else 0.0
+        pj[L.PJ_FD_H] = self.fd_h_rad
+        pj[L.PJ_STOP0] = 1.0 if self.stop_at_zero else 0.0
+        pj[L.PJ_OBS_ON] = 1.0 if self.obstacle_enabled else 0.0
+        pj[L.PJ_OBS_ANGLE] = self.obstacle_angle_rad
+        pj[L.PJ_OBS_DIR] = float(self.obstacle_dir)
+        pj[L.PJ_OBS_K] = self.obstacle_stiffness_Nm_per_rad
+        pj[L.PJ_OBS_B] = self.obstacle_damping_Nms_per_rad
+        pj[L.PJ_OBS_ARM] = self.obstacle_arm_resolved_m
+        pj[L.PJ_G_IA_V] = self.gain_Ia_velocity_Hz_per_m_per_s
+        pj[L.PJ_G_IA_L] = self.gain_Ia_stretch_Hz_per_m
+        pj[L.PJ_G_IB] = self.gain_Ib_Hz_per_N
+        pj[L.PJ_G_II] = self.gain_II_Hz_per_m
+        pj[L.PJ_G_III] = self.gain_III_Hz_per_m
+        pj[L.PJ_G_JOINT] = self.gain_joint_Hz_per_rad_per_s
+        pj[L.PJ_G_NOC_PI] = self.gain_noci_pi_Hz_per_Nm
+        pj[L.PJ_G_NOC_0] = self.gain_noci_0_Hz_per_rad
+        pj[L.PJ_G_CUT] = self.gain_cutaneous_Hz_per_N
+        pj[L.PJ_RATE_MAX] = self.rate_max_hz
+
+        tab = self._unit_table
+        pmu = np.zeros((self.n_mu, L.NPMU), dtype=np.float64)
+        pmu[:, L.PMU_MUSCLE] = tab["muscle"]
+        pmu[:, L.PMU_TYPE] = tab["type"]
+        pmu[:, L.PMU_TAU] = tab["tau_s"]
+        pmu[:, L.PMU_QDECAY] = np.exp(-self.dt_s / tab["tau_s"])          # seed (38)
+        pmu[:, L.PMU_C0_NOM] = tab["c0_gf"]
+        pmu[:, L.PMU_KMIN] = tab["k_min"]
+        pmu[:, L.PMU_KSEC0] = tab["k_sec0_gf_per_cm"]
+        pmu[:, L.PMU_A] = self.hill_a_gf
+        pmu[:, L.PMU_B] = tab["b_cm_per_s"]
+        pmu[:, L.PMU_L0] = tab["l0_cm"]
+        pmu[:, L.PMU_ALPHA_S] = self.alpha_sec_per_cm
+
+        pm = np.zeros((2, L.NPM), dtype=np.float64)
+        pm[:, L.PM_L0] = (self.l0_1_cm, self.l0_2_cm)
+        pm[:, L.PM_KPEC0] = self.k_pec0_gf_per_cm
+        pm[:, L.PM_ALPHA] = self.alpha_pec
+        out = PlantArrays(np.ascontiguousarray(pj), np.ascontiguousarray(pmu),
+                          np.ascontiguousarray(pm))
+        for a in out:
+            a.setflags(write=False)
+        return out
+
+
+# ---- field coercion / checks -----------------------------------------------------------
+
+def _fail(key: str, what: str, got: Any) -> None:
+    raise PlantParamsError(f"plant parameter {key!r}: {what}, got {got!r}")
+
+
+def _coerce(f: dataclasses.Field, v: Any) -> Any:
+    """Check a field's type and range; return the value in its canonical type."""
+    key, kind, check = f.name, f.metadata["kind"], f.metadata["check"]
+    if kind == "bool":
+        if not isinstance(v, (bool, np.bool_)):
+            _fail(key, "must be true or false", v)
+        return bool(v)
+    if kind == "choice":
+        if not isinstance(v, str) or v not in check[1]:
+            _fail(key, f"must be one of {list(check[1])}", v)
+        return v
+    if kind == "float_or_none" and v is None:
+        return None
+    if kind == "int":
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Integral):
+            _fail(key, "must be an integer", v)
+        v = int(v)
+    else:  # float
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real):
+            _fail(key, "must be a number", v)
+        v = float(v)
+        if not math.isfinite(v):
+            _fail(key, "must be finite", v)
+    if check is None:
+        return v
+    op = check[0]
+    if op == "gt" and not v > check[1]:
+        _fail(key, f"must be > {check[1]:g}", v)
+    elif op == "ge" and not v >= check[1]:
+        _fail(key, f"must be >= {check[1]:g}", v)
+    elif op == "interval_oo" and not check[1] < v < check[2]:
+        _fail(key, f"must be in ({check[1]:g}, {check[2]:g})", v)
+    elif op == "interval_oc" and not check[1] < v <= check[2]:
+        _fail(key, f"must be in ({check[1]:g}, {check[2]:g}]", v)
+    elif op == "interval_cc" and not check[1] <= v <= check[2]:
+        _fail(key, f"must be in [{check[1]:g}, {check[2]:g}]", v)
+    elif op == "choice" and v not in check[1]:
+        _fail(key, f"must be one of {list(check[1])}", v)
+    return v
