@@ -52,6 +52,8 @@ __all__ = [
     "Evaluator",
     "default_evaluator",
     "build_spec",
+    "spec_from_config",
+    "built_objects",
     "make_backend",
     "batch_ranges",
     "auto_batch_count",
@@ -158,6 +160,18 @@ def build_spec(encoding: Any, task: Any, plant_params: Any, seed: int) -> EvalSp
         task_d = dict(task)
     plant_d = plant_params.to_dict() if hasattr(plant_params, "to_dict") else dict(plant_params)
     return EvalSpec(encoding=name, encoding_params=params, task=task_d, plant=plant_d, seed=int(seed))
+
+
+def spec_from_config(cfg: Any) -> EvalSpec:
+    """The :class:`EvalSpec` of an ``neuroevo.config.ExperimentConfig``.
+
+    Uses the config's encoding name and parameters, its task (dumped as JSON
+    data), its plant overrides (``PlantParams.from_dict`` fills the defaults)
+    and its seed; nothing else of the config affects an evaluation.
+    """
+    task = cfg.task.model_dump(mode="json") if hasattr(cfg.task, "model_dump") else dict(cfg.task)
+    return EvalSpec(encoding=cfg.encoding.name, encoding_params=dict(cfg.encoding.params),
+                    task=task, plant=dict(cfg.plant), seed=int(cfg.seed))
 
 
 # --------------------------------------------------------------------------------

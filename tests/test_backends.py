@@ -242,3 +242,23 @@ def test_make_backend_local_and_unknown():
     assert isinstance(make_backend(None, standin_spec()), LocalBackend)
     with pytest.raises(UserError, match="backend.name"):
         make_backend({"name": "spark"}, standin_spec())
+
+
+def test_spec_from_config_round_trips_the_task():
+    from neuroevo.backends import spec_from_config
+    from neuroevo.config import ExperimentConfig
+    from neuroevo.tasks import make_task
+
+    cfg = ExperimentConfig(seed=11, population=8)
+    spec = spec_from_config(cfg)
+    assert spec.seed == 11 and spec.encoding == cfg.encoding.name
+    assert make_task(dict(spec.task)) == cfg.task
+    assert EvalSpec.from_dict(spec.to_dict()).digest() == spec.digest()
+
+
+def test_make_backend_from_config_section():
+    from neuroevo.config import ExperimentConfig
+
+    cfg = ExperimentConfig(backend={"name": "local", "threads": 2})
+    be = make_backend(cfg.backend, standin_spec(), evaluator=standin_evaluator)
+    assert isinstance(be, LocalBackend) and be.threads == 2
