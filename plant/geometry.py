@@ -1,0 +1,88 @@
+"""Joint geometry of the seed's single-joint limb (seed sec. II and V.C).
+
+Seed: "Kinetics and Muscle Modeling of a Single Degree of Freedom Joint, Part I:
+Mechanics" (R. Wells, 2003), ``shared/seed/000_13617814f67c44b2.txt``.
+
+All functions are scalar ``@njit`` laws on SI lengths [m] and angles [rad].
+``theta`` is the joint angle, counterclockwise positive, ``theta = pi`` the limb
+hanging straight down; the model is defined on ``0 <= theta <= pi``.  At the
+range ends (3c)/(3d) and (47c)/(47d) are 0/0: the seed's limits are used there
+(seed-notes item 11).
+"""
+
+import math
+
+from numba import njit
+
+PI = math.pi
+
+
+@njit(cache=True)
+def interior_angles(theta, rho1, rho3):
+    """Interior angles phi (at muscle 1's insertion) and psi (at muscle 2's).
+
+    Returns ``(phi, psi)`` [rad].
+    """
+    h1 = 0.5 * (PI - theta)
+    phi = h1 + math.atan(rho1 * math.tan(h1))  # seed (3a)
+    h3 = 0.5 * theta
+    psi = h3 + math.atan(rho3 * math.tan(h3))  # seed (3b)
+    return phi, psi
+
+
+@njit(cache=True)
+def muscle_lengths(theta, L1, L2, L3, phi, psi):
+    """Muscle lengths ``(l1, l2)`` [m] at joint angle ``theta``.
+
+    Uses the seed's law-of-sines forms with their limits at 0 and pi.
+    """
+    if theta >= PI:
+        l1 = L1 + L2  # seed: lim_{theta->pi} l1
+        l2 = L2 - L3  # seed: lim_{theta->pi} l2
+    elif theta <= 0.0:
+        l1 = L2 - L1  # seed: lim_{theta->0} l1
+        l2 = L2 + L3  # seed: lim_{theta->0} l2
+    else:
+        # sin(theta) = sin(pi - theta): each numerator is written in the half-angle
+        # its denominator uses, so l -> its limit exactly at both ends (no ulp of
+        # pi leaking into a 0/0; docs/model.md "Numerics")
+        l1 = L2 * math.sin(PI - theta) / math.sin(phi)  # seed (3c)
+        l2 = L2 * math.sin(theta) / math.sin(psi)  # seed (3d)
+    return l1, l2
+
+
+@njit(cache=True)
+def angle_derivatives(theta, rho1, rho3):
+    """``(dphi/dtheta, dpsi/dtheta)`` [-] from (47a)/(47b).
+
+    (52)'s time-derivative forms are wrong (seed-notes item 5); these are used
+    for dphi/dt = (dphi/dtheta) thetadot as well.
+    """
+    dphi = -0.5 * (1.0 + 2.0 * rho1 / (1.0 + rho1 * rho1 + (1.0 - rho1 * rho1) * math.cos(PI - theta)))  # seed (47a)
+    dpsi = 0.5 * (1.0 + 2.0 * rho3 / (1.0 + rho3 * rho3 + (1.0 - rho3 * rho3) * math.cos(theta)))  # seed (47b)
+    return dphi, dpsi
+
+
+@njit(cache=True)
+def length_derivatives(theta, L2, phi, psi, dphi, dpsi):
+    """``(dl1/dtheta, dl2/dtheta)`` [m/rad]; zero at the range ends (seed V.C)."""
+    if theta >= PI or theta <= 0.0:
+        return 0.0, 0.0  # seed: "at these positions ... the derivatives are zero"
+    sphi = math.sin(phi)
+    spsi = math.sin(psi)
+    dl1 = L2 * (math.cos(theta) / sphi - math.sin(theta) * math.cos(phi) / (sphi * sphi) * dphi)  # seed (47c)
+    dl2 = -L2 * (math.cos(PI - theta) / spsi + math.sin(PI - theta) * math.cos(psi) / (spsi * spsi) * dpsi)  # seed (47d)
+    return dl1, dl2
+
+
+@njit(cache=True)
+def geometry(theta, L1, L2, L3, rho1, rho3):
+    """Everything the step needs from the geometry at ``theta``.
+
+    Returns ``(phi, psi, l1, l2, dl1, dl2, dphi, dpsi)`` with lengths in m.
+    """
+    phi, psi = interior_angles(theta, rho1, rho3)
+    l1, l2 = muscle_lengths(theta, L1, L2, L3, phi, psi)
+    dphi, dpsi = angle_derivatives(theta, rho1, rho3)
+    dl1, dl2 = length_derivatives(theta, L2, phi, psi, dphi, dpsi)
+    return phi, psi, l1, l2, dl1, dl2, dphi, dpsi

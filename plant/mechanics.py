@@ -1,0 +1,90 @@
+"""Joint torques, D and D', and the seed's exact linearised step (seed II, V).
+
+Seed: ``shared/seed/000_13617814f67c44b2.txt``.  SI units: torques [N m]
+(counterclockwise positive unless a name says otherwise), angles [rad],
+D = thetaddot [rad/s^2], D' = dD/dtheta [1/s^2].
+"""
+
+import math
+
+from numba import njit
+
+from plant.muscle import unit_step
+
+PI = math.pi
+
+
+@njit(cache=True)
+def joint_spring_torque(theta, omega, K_s, B_s, chi):
+    """Clockwise torque T_s of the torsional spring near pi (1), and dT_s/dtheta."""
+    u = unit_step(theta - PI + chi)  # seed (2)
+    Ts = (K_s * (theta - PI + chi) + B_s * omega) * u  # seed (1)
+    return Ts, K_s * u  # seed (46): -K_s u(theta_0 - pi + chi)
+
+
+@njit(cache=True)
+def zero_stop_torque(theta, omega, K_s, B_s, chi, enabled):
+    """Counterclockwise torque of the mirror stop below chi (addition).
+
+    The seed's geometry breaks below theta = 0 (seed-notes item 11); this stop
+    mirrors (1) at the other end of the range.  Returns ``(T, dT/dtheta)``.
+    """
+    if enabled == 0.0:
+        return 0.0, 0.0
+    u = unit_step(chi - theta)
+    return (K_s * (chi - theta) - B_s * omega) * u, -K_s * u
+
+
+@njit(cache=True)
+def obstacle_torque(theta, omega, on, angle, direction, K_obs, B_obs, arm):
+    """Compliant obstacle (addition, for the cutaneous sensors).
+
+    The obstacle occupies ``direction * (theta - angle) > 0``.  Returns the
+    counterclockwise torque on the limb, its theta-derivative and the contact
+    force [N] at ``arm`` metres from the pivot.  No adhesion: force >= 0.
+    """
+    if on == 0.0:
+        return 0.0, 0.0, 0.0
+    pen = direction * (theta - angle)
+    if pen <= 0.0:
+        return 0.0, 0.0, 0.0
+    push = K_obs * pen + B_obs * direction * omega
+    if push <= 0.0:
+        return 0.0, 0.0, 0.0
+    return -direction * push, -K_obs, push / arm
+
+
+@njit(cache=True)
+def weight_torque(theta, m, g, L_com):
+    """Weight torque (4c), counterclockwise toward pi (seed-notes item 6), and d/dtheta."""
+    return L_com * m * g * math.sin(theta), L_com * m * g * math.cos(theta)  # seed (4c), (46)
+
+
+@njit(cache=True)
+def linear_step(omega0, D, Dp, dt):
+    """Exact solution of (44b) over one step from ``S = (0, omega0)``.
+
+    The step re-linearises about theta_0 = theta(t - dt), so s1 = 0 at the start
+    of the interval.  Returns ``(s1, s2) = (dtheta, omega)``.  The (45a)/(45b)
+    terms ``(cosh - 1)/sigma^2`` and ``(1 - cos)/sigma^2`` are written as
+    ``2 sinh^2(x/2)/sigma^2`` and ``2 sin^2(x/2)/sigma^2`` (the same numbers,
+    without cancellation for small sigma dt).
+    """
+    if Dp > 0.0:
+        sigma = math.sqrt(Dp)  # seed (44c)
+        x = sigma * dt
+        sh = math.sinh(x)
+        h = math.sinh(0.5 * x)
+        s1 = sh / sigma * omega0 + 2.0 * h * h / (sigma * sigma) * D  # seed (45a)
+        s2 = math.cosh(x) * omega0 + sh / sigma * D  # seed (45a)
+    elif Dp < 0.0:
+        sigma = math.sqrt(-Dp)  # seed (44c)
+        x = sigma * dt
+        sn = math.sin(x)
+        h = math.sin(0.5 * x)
+        s1 = sn / sigma * omega0 + 2.0 * h * h / (sigma * sigma) * D  # seed (45b)
+        s2 = math.cos(x) * omega0 + sn / sigma * D  # seed (45b)
+    else:
+        s1 = dt * omega0 + 0.5 * dt * dt * D  # seed (45c)
+        s2 = omega0 + dt * D  # seed (45c)
+    return s1, s2

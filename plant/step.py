@@ -1,0 +1,296 @@
+"""The plant's per-step update: muscles (seed IV) then mechanics (seed V).
+
+Seed: ``shared/seed/000_13617814f67c44b2.txt``.  ``plant_step`` is the
+``@njit`` function every kernel calls (``plant.simulate`` and the fused
+closed-loop kernel in ``neuroevo``); array layouts are in ``plant.layout``.
+
+One step from t - dt to t, in the seed's order:
+
+1. geometry at theta_0 = theta(t - dt): l(t - dt) for both muscles (3a)-(3d);
+2. per motor unit: desensitization (39)-(40b), Q_C (38), the CE/SEC/damper
+   update (32)-(37) at l(t - dt), and dT_SEC/dl;
+3. muscle forces (30), (31), (41) with the PEC (16);
+4. D(theta_0) (42) and D'(theta_0) (46)-(55) (or a finite difference);
+5. the exact linearised step (45a)-(45c), then the hard range limits;
+6. afferent drives at the new state.
+"""
+
+import math
+
+from numba import njit
+
+from plant.geometry import geometry
+from plant.layout import (
+    JS_CONTACT_F, JS_DPRIME, JS_LIMIT, JS_OMEGA, JS_STEP, JS_THETA, JS_TORQUE_EXT,
+    JS_TS, MO_DFDL, MO_FORCE, MO_LENGTH, MO_VELOCITY, MS_C0, MS_P_PREV, MS_QC,
+    MS_REGION, MS_TSEC, MS_X1, MS_X1DOT, MS_Y, MS_ZETA, NJS, PJ_BS, PJ_CHI, PJ_DESENS_EPS, PJ_DPRIME_FD, PJ_DT, PJ_FD_H,
+    PJ_FMULT, PJ_G, PJ_GF_TO_N, PJ_IJ, PJ_KS, PJ_L1, PJ_L2, PJ_L3, PJ_LCOM,
+    PJ_MASS, PJ_OBS_ANGLE, PJ_OBS_ARM, PJ_OBS_B, PJ_OBS_DIR, PJ_OBS_K, PJ_OBS_ON,
+    PJ_RHO1, PJ_RHO3, PJ_STOP0, PM_ALPHA, PM_KPEC0, PM_L0, PMU_A, PMU_ALPHA_S,
+    PMU_B, PMU_C0_NOM, PMU_KSEC0, PMU_L0, PMU_MUSCLE, PMU_QDECAY, REGION_INACTIVE,
+)
+from plant.mechanics import (
+    joint_spring_torque, linear_step, obstacle_torque, weight_torque,
+    zero_stop_torque,
+)
+from plant.muscle import (
+    contractile_force, desens_first_block, desens_second_block,
+    motor_unit_update, pec_tension,
+)
+from plant.sensors import afferents
+
+PI = math.pi
+M_TO_CM = 100.0
+
+
+@njit(cache=True)
+def net_torque(pj, theta, omega, F1, F2, phi, psi, ext_torque):
+    """Net counterclockwise torque on the limb [N m] and its parts.
+
+    Returns ``(T_L, T_s, T_stop, T_obstacle, dT_s, dT_stop, dT_obstacle,
+    f_contact)``: (5) plus the additions (zero stop, obstacle, external torque).
+    """
+    Tw, _ = weight_torque(theta, pj[PJ_MASS], pj[PJ_G], pj[PJ_LCOM])  # seed (4c)
+    T1 = pj[PJ_L1] * F1 * math.sin(phi)  # seed (4a), clockwise
+    T2 = pj[PJ_L3] * F2 * math.sin(psi)  # seed (4b), counterclockwise
+    Ts, dTs = joint_spring_torque(theta, omega, pj[PJ_KS], pj[PJ_BS], pj[PJ_CHI])  # seed (1)
+    Tz, dTz = zero_stop_torque(theta, omega, pj[PJ_KS], pj[PJ_BS], pj[PJ_CHI], pj[PJ_STOP0])
+    To, dTo, fc = obstacle_torque(theta, omega, pj[PJ_OBS_ON], pj[PJ_OBS_ANGLE],
+                                  pj[PJ_OBS_DIR], pj[PJ_OBS_K], pj[PJ_OBS_B], pj[PJ_OBS_ARM])
+    TL = Tw + T2 - T1 - Ts + Tz + To + ext_torque  # seed (5) + additions (docs/model.md)
+    return TL, Ts, Tz, To, dTs, dTz, dTo, fc
+
+
+@njit(cache=True)
+def _muscle_force(pj, pm, m, l_cm, sum_tsec, sum_dtsec):
+    """Muscle force F (41) [N] and dF/dl (48) [N/m] from the summed SEC terms."""
+    Tp, dTp = pec_tension(l_cm, pm[m, PM_L0], pm[m, PM_KPEC0], pm[m, PM_ALPHA])  # seed (16), (49)
+    scale = pj[PJ_FMULT] * pj[PJ_GF_TO_N]
+    F = scale * (sum_tsec + Tp)  # seed (30), (41)
+    dF = scale * M_TO_CM * (sum_dtsec + dTp)  # seed (48), per metre
+    return F, dF
+
+
+@njit(cache=True)
+def plant_init(pj, pmu, pm, theta0, omega0, js, ms, mo, sens):
+    """Fill a fresh plant state at ``theta0`` [rad], ``omega0`` [rad/s].
+
+    Every unit starts at rest: Q_C = 0, x1 = l(theta0) (computed with exactly
+    the per-step arithmetic, so x2 = 0 and no unit starts slack), C0 nominal,
+    zeta_0 = 20 (seed-notes item 2), y = 0.
+    """
+    for k in range(NJS):
+        js[k] = 0.0
+    js[JS_THETA] = theta0
+    js[JS_OMEGA] = omega0
+    phi, psi, l1m, l2m, dl1, dl2, dphi, dpsi = geometry(
+        theta0, pj[PJ_L1], pj[PJ_L2], pj[PJ_L3], pj[PJ_RHO1], pj[PJ_RHO3])
+    l1 = l1m * M_TO_CM
+    l2 = l2m * M_TO_CM
+    for u in range(pmu.shape[0]):
+        l = l1 if pmu[u, PMU_MUSCLE] == 0.0 else l2
+        ms[u, MS_QC] = 0.0
+        ms[u, MS_X1] = l
+        ms[u, MS_X1DOT] = 0.0
+        ms[u, MS_C0] = pmu[u, PMU_C0_NOM]
+        ms[u, MS_Y] = 0.0
+        ms[u, MS_ZETA] = 20.0
+        ms[u, MS_TSEC] = 0.0
+        ms[u, MS_P_PREV] = 0.0
+        ms[u, MS_REGION] = REGION_INACTIVE
+    F1, dF1 = _muscle_force(pj, pm, 0, l1, 0.0, 0.0)
+    F2, dF2 = _muscle_force(pj, pm, 1, l2, 0.0, 0.0)
+    mo[0, MO_LENGTH] = l1m
+    mo[1, MO_LENGTH] = l2m
+    mo[0, MO_VELOCITY] = dl1 * omega0
+    mo[1, MO_VELOCITY] = dl2 * omega0
+    mo[0, MO_FORCE] = F1
+    mo[1, MO_FORCE] = F2
+    mo[0, MO_DFDL] = dF1
+    mo[1, MO_DFDL] = dF2
+    TL, Ts, Tz, To, dTs, dTz, dTo, fc = net_torque(pj, theta0, omega0, F1, F2, phi, psi, 0.0)
+    js[JS_TS] = Ts
+    js[JS_CONTACT_F] = fc
+    b1 = max(pm[0, PM_L0] - l1, 0.0) / M_TO_CM
+    b2 = max(pm[1, PM_L0] - l2, 0.0) / M_TO_CM
+    afferents(pj, pm, sens, theta0, omega0, l1m, l2m, dl1 * omega0, dl2 * omega0,
+              F1, F2, b1, b2, Ts, fc)
+
+
+@njit(cache=True)
+def plant_step(pj, pmu, pm, js, ms, mo, sens, pulses, ext_torque):
+    """Advance one plant step of ``pj[PJ_DT]`` seconds, in place.
+
+    ``js (NJS,)``, ``ms (n_mu, NMS)``, ``mo (2, NMO)``, ``sens (N_SENS,)`` are
+    the state; ``pulses (n_mu,)`` uint8 is p(t) of (11): 1 if the unit's
+    motoneuron fired at least once in [t - dt, t] (seed IV.C);
+    ``ext_torque`` [N m, counterclockwise].  Allocates nothing.
+    """
+    dt = pj[PJ_DT]
+    L1 = pj[PJ_L1]
+    L2 = pj[PJ_L2]
+    L3 = pj[PJ_L3]
+    rho1 = pj[PJ_RHO1]
+    rho3 = pj[PJ_RHO3]
+    theta0 = js[JS_THETA]
+    omega0 = js[JS_OMEGA]
+    step = js[JS_STEP]
+    decimate = (int(step) % 10) == 9  # (40b) runs on every 10th z_t
+    eps = pj[PJ_DESENS_EPS]
+    fd = pj[PJ_DPRIME_FD] != 0.0
+
+    # 1. geometry at theta_0: l(t - dt)
+    phi, psi, l1m, l2m, dl1, dl2, dphi, dpsi = geometry(theta0, L1, L2, L3, rho1, rho3)  # seed (3), (47)
+    l1 = l1m * M_TO_CM
+    l2 = l2m * M_TO_CM
+    # finite-difference D' evaluates D at theta_0 +- h with every unit's branch held
+    th_p = theta0
+    th_n = theta0
+    l1p = l1
+    l2p = l2
+    l1n = l1
+    l2n = l2
+    phip = phi
+    psip = psi
+    phin = phi
+    psin = psi
+    if fd:
+        h = pj[PJ_FD_H]
+        th_p = min(theta0 + h, PI)
+        th_n = max(theta0 - h, 0.0)
+        phip, psip, a1, a2, _, _, _, _ = geometry(th_p, L1, L2, L3, rho1, rho3)
+        l1p = a1 * M_TO_CM
+        l2p = a2 * M_TO_CM
+        phin, psin, a1, a2, _, _, _, _ = geometry(th_n, L1, L2, L3, rho1, rho3)
+        l1n = a1 * M_TO_CM
+        l2n = a2 * M_TO_CM
+
+    # 2. motor units
+    sT1 = 0.0
+    sT2 = 0.0
+    sdT1 = 0.0
+    sdT2 = 0.0
+    sTp1 = 0.0
+    sTp2 = 0.0
+    sTn1 = 0.0
+    sTn2 = 0.0
+    bulge1 = 0.0
+    bulge2 = 0.0
+    n1 = 0
+    n2 = 0
+    for u in range(pmu.shape[0]):
+        first = pmu[u, PMU_MUSCLE] == 0.0
+        l = l1 if first else l2
+        p = 1.0 if pulses[u] != 0 else 0.0
+        y, z = desens_first_block(ms[u, MS_Y], ms[u, MS_P_PREV], eps)  # seed (39)
+        ms[u, MS_Y] = y
+        c0 = ms[u, MS_C0]
+        if decimate:
+            zeta, c0 = desens_second_block(ms[u, MS_ZETA], z, pmu[u, PMU_C0_NOM])  # seed (40a), (40b)
+            ms[u, MS_ZETA] = zeta
+            ms[u, MS_C0] = c0
+        qc = contractile_force(ms[u, MS_QC], pmu[u, PMU_QDECAY], p, c0)  # seed (38)
+        ms[u, MS_QC] = qc
+        x1o = ms[u, MS_X1]
+        x1do = ms[u, MS_X1DOT]
+        K0 = pmu[u, PMU_KSEC0]
+        al = pmu[u, PMU_ALPHA_S]
+        a = pmu[u, PMU_A]
+        b = pmu[u, PMU_B]
+        l0 = pmu[u, PMU_L0]
+        T, dT, x1, x1dot, region, capped = motor_unit_update(
+            l, qc, x1o, x1do, K0, al, a, b, l0, dt, -1.0, 0.0)  # seed (32)-(37)
+        if fd:
+            lp = l1p if first else l2p
+            ln = l1n if first else l2n
+            Tp = motor_unit_update(lp, qc, x1o, x1do, K0, al, a, b, l0, dt, region, capped)[0]
+            Tn = motor_unit_update(ln, qc, x1o, x1do, K0, al, a, b, l0, dt, region, capped)[0]
+        else:
+            Tp = 0.0
+            Tn = 0.0
+        ms[u, MS_X1] = x1
+        ms[u, MS_X1DOT] = x1dot
+        ms[u, MS_TSEC] = T
+        ms[u, MS_REGION] = region
+        ms[u, MS_P_PREV] = p
+        bulge = max(l0 - x1, 0.0)
+        if first:
+            sT1 += T  # seed (30)
+            sdT1 += dT  # seed (48)
+            sTp1 += Tp
+            sTn1 += Tn
+            bulge1 += bulge
+            n1 += 1
+        else:
+            sT2 += T
+            sdT2 += dT
+            sTp2 += Tp
+            sTn2 += Tn
+            bulge2 += bulge
+            n2 += 1
+
+    # 3. muscle forces
+    F1, dF1 = _muscle_force(pj, pm, 0, l1, sT1, sdT1)  # seed (41), (48)
+    F2, dF2 = _muscle_force(pj, pm, 1, l2, sT2, sdT2)
+
+    # 4. D and D'
+    Ij = pj[PJ_IJ]
+    TL, Ts, Tz, To, dTs, dTz, dTo, fc = net_torque(pj, theta0, omega0, F1, F2, phi, psi, ext_torque)
+    D = TL / Ij  # seed (42)
+    if fd:
+        F1p, _ = _muscle_force(pj, pm, 0, l1p, sTp1, 0.0)
+        F2p, _ = _muscle_force(pj, pm, 1, l2p, sTp2, 0.0)
+        F1n, _ = _muscle_force(pj, pm, 0, l1n, sTn1, 0.0)
+        F2n, _ = _muscle_force(pj, pm, 1, l2n, sTn2, 0.0)
+        TLp = net_torque(pj, th_p, omega0, F1p, F2p, phip, psip, ext_torque)[0]
+        TLn = net_torque(pj, th_n, omega0, F1n, F2n, phin, psin, ext_torque)[0]
+        Dp = (TLp - TLn) / ((th_p - th_n) * Ij)
+    else:
+        _, dTw = weight_torque(theta0, pj[PJ_MASS], pj[PJ_G], pj[PJ_LCOM])
+        Dp = (dTw
+              + L3 * F2 * math.cos(psi) * dpsi + L3 * math.sin(psi) * dF2 * dl2
+              - L1 * F1 * math.cos(phi) * dphi - L1 * math.sin(phi) * dF1 * dl1
+              - dTs + dTz + dTo) / Ij  # seed (46)
+
+    # 5. mechanical step
+    s1, s2 = linear_step(omega0, D, Dp, dt)  # seed (45a)-(45c)
+    theta = theta0 + s1  # seed: theta = theta_0 + s1
+    omega = s2
+    limit = 0.0
+    if theta < 0.0:  # hard range limit (addition, seed-notes item 11)
+        theta = 0.0
+        if omega < 0.0:
+            omega = 0.0
+        limit = 1.0
+    elif theta > PI:
+        theta = PI
+        if omega > 0.0:
+            omega = 0.0
+        limit = 1.0
+    js[JS_THETA] = theta
+    js[JS_OMEGA] = omega
+    js[JS_STEP] = step + 1.0
+    js[JS_LIMIT] = limit
+    js[JS_DPRIME] = Dp
+    js[JS_TORQUE_EXT] = ext_torque
+
+    # 6. outputs and afferents at the new state
+    phi_e, psi_e, e1, e2, de1, de2, _, _ = geometry(theta, L1, L2, L3, rho1, rho3)
+    v1 = de1 * omega
+    v2 = de2 * omega
+    mo[0, MO_LENGTH] = e1
+    mo[1, MO_LENGTH] = e2
+    mo[0, MO_VELOCITY] = v1
+    mo[1, MO_VELOCITY] = v2
+    mo[0, MO_FORCE] = F1
+    mo[1, MO_FORCE] = F2
+    mo[0, MO_DFDL] = dF1
+    mo[1, MO_DFDL] = dF2
+    Ts_e, _ = joint_spring_torque(theta, omega, pj[PJ_KS], pj[PJ_BS], pj[PJ_CHI])
+    _, _, fc_e = obstacle_torque(theta, omega, pj[PJ_OBS_ON], pj[PJ_OBS_ANGLE],
+                                 pj[PJ_OBS_DIR], pj[PJ_OBS_K], pj[PJ_OBS_B], pj[PJ_OBS_ARM])
+    js[JS_TS] = Ts_e
+    js[JS_CONTACT_F] = fc_e
+    b1 = bulge1 / (M_TO_CM * n1) if n1 > 0 else 0.0
+    b2 = bulge2 / (M_TO_CM * n2) if n2 > 0 else 0.0
+    afferents(pj, pm, sens, theta, omega, e1, e2, v1, v2, F1, F2, b1, b2, Ts_e, fc_e)
