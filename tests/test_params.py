@@ -367,6 +367,17 @@ def test_kernel_arrays_cached_and_copied():
 def test_docs_list_every_parameter():
     doc = Path(__file__).resolve().parents[1] / "docs" / "parameters.md"
     text = doc.read_text()
-    for key, default, unit, reason in PlantParams.field_docs():
-        assert f"`{key}`" in text, key
-        assert reason, key
+    rows = dict(re.findall(r"^\| `(\w+)` \| ([^|]+?) \|", text, flags=re.M))
+    docs = PlantParams.field_docs()
+    assert len(docs) == len(PlantParams().to_dict())
+    for key, default, unit, reason in docs:
+        assert key in rows, f"{key} missing from docs/parameters.md"
+        assert reason and unit, key
+        if isinstance(default, bool):
+            assert rows[key] == str(default).lower(), key
+        elif isinstance(default, str):
+            assert rows[key] == f'"{default}"', key
+        elif default is None:
+            assert rows[key].startswith("null"), key
+        else:
+            assert float(rows[key]) == default, f"{key}: doc says {rows[key]}, code {default}"
