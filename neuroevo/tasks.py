@@ -87,7 +87,7 @@ class Episodes:
         ext_torque: ``(n_ep, n_steps)`` external torque per step [N m, counterclockwise].
         dt: plant step [s].
         settle_steps: first step counted in the angle-error RMS.
-        plant_overrides: semantic overrides of the plant for this task (see
+        plant_overrides: ``PlantParams`` keys this task overrides (see
             :meth:`TaskBase.plant_overrides`); empty for most tasks.
     """
 
@@ -137,8 +137,10 @@ class TaskBase(BaseModel):
     def plant_overrides(self) -> dict[str, Any]:
         """Overrides of the plant for this task (semantic keys).
 
-        Keys: ``obstacle_on`` (bool), ``obstacle_angle_rad``, ``obstacle_dir``
-        (+1: the obstacle occupies theta > angle, -1: theta < angle).
+        Keys are ``plant.PlantParams`` keys, applied as
+        ``PlantParams.from_dict({**params.to_dict(), **overrides})``; withdraw sets
+        ``obstacle_enabled``, ``obstacle_angle_rad`` and ``obstacle_dir`` (+1: the
+        obstacle occupies theta > angle, -1: theta < angle).
         """
         return {}
 
@@ -325,12 +327,12 @@ class WithdrawTask(TaskBase):
         return self
 
     @property
-    def obstacle_dir(self) -> float:
+    def obstacle_dir(self) -> int:
         """+1 when the obstacle occupies theta > obstacle angle (start below it), else -1."""
-        return 1.0 if self.obstacle_deg > self.theta0_deg else -1.0
+        return 1 if self.obstacle_deg > self.theta0_deg else -1
 
     def plant_overrides(self) -> dict[str, Any]:
-        return {"obstacle_on": True, "obstacle_angle_rad": math.radians(self.obstacle_deg),
+        return {"obstacle_enabled": True, "obstacle_angle_rad": math.radians(self.obstacle_deg),
                 "obstacle_dir": self.obstacle_dir}
 
     def _episode(self, rng, t, target_out, ext_out):

@@ -91,11 +91,11 @@ def test_withdraw_overrides_and_target_beyond_obstacle():
     task = WithdrawTask(obstacle_deg=110.0, theta0_deg=70.0, beyond_deg=30.0, episodes=1)
     ep = task.make_episodes(0, 0, DT)
     ov = ep.plant_overrides
-    assert ov["obstacle_on"] is True and ov["obstacle_dir"] == 1.0
+    assert ov["obstacle_enabled"] is True and ov["obstacle_dir"] == 1
     assert ov["obstacle_angle_rad"] == math.radians(110.0)
     assert np.all(ep.target == math.radians(140.0))
     other = WithdrawTask(obstacle_deg=50.0, theta0_deg=100.0, beyond_deg=20.0)
-    assert other.obstacle_dir == -1.0
+    assert other.obstacle_dir == -1
     assert np.all(other.make_episodes(0, 0, DT).target == math.radians(30.0))
 
 
@@ -121,3 +121,13 @@ def test_refusals_are_one_line_user_errors(bad, needle):
 def test_bad_dt_refused():
     with pytest.raises(UserError):
         HoldTask().make_episodes(0, 0, 0.0)
+
+
+def test_withdraw_overrides_are_plant_params_keys():
+    from plant import PlantParams
+
+    base = PlantParams()
+    ov = WithdrawTask(obstacle_deg=110.0, theta0_deg=70.0).plant_overrides()
+    p = PlantParams.from_dict({**base.to_dict(), **ov})
+    assert p.obstacle_enabled and p.obstacle_dir == 1
+    assert p.obstacle_angle_rad == math.radians(110.0)
