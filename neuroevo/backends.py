@@ -326,6 +326,8 @@ class LocalBackend:
         self.spec = spec
         self.threads = None if threads is None else int(threads)
         self.evaluator = evaluator or default_evaluator
+        if self.evaluator is default_evaluator:
+            built_objects(spec)  # a bad encoding/task/plant is a UserError now, not mid-run
         self._closed = False
 
     def evaluate(self, genes: np.ndarray, generation: int) -> Any:

@@ -51,6 +51,7 @@ from neuroevo.backends import (
     Evaluator,
     auto_batch_count,
     batch_ranges,
+    built_objects,
     check_genes,
     concat_metrics,
     default_evaluator,
@@ -148,6 +149,8 @@ class DaskBackend:
         self._client = None
         self._warmed: set[str] = set()
         self._closed = False
+        if self.evaluator is default_evaluator:
+            built_objects(spec)  # refuse a bad encoding/task/plant here, before any worker sees it
         if scheduler is not None and workers is not None:
             raise UserError("backend: give either scheduler (connect to a cluster) or workers (start one), not both")
         if scheduler is not None:

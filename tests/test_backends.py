@@ -239,9 +239,14 @@ def test_local_backend_closed():
 def test_make_backend_local_and_unknown():
     be = make_backend({"name": "local", "threads": 1}, standin_spec(), evaluator=standin_evaluator)
     assert isinstance(be, LocalBackend) and be.threads == 1
-    assert isinstance(make_backend(None, standin_spec()), LocalBackend)
+    assert isinstance(make_backend(None, standin_spec(), evaluator=standin_evaluator), LocalBackend)
     with pytest.raises(UserError, match="backend.name"):
         make_backend({"name": "spark"}, standin_spec())
+
+
+def test_local_backend_refuses_bad_spec_at_construction():
+    with pytest.raises(UserError, match="no-such-encoding"):
+        LocalBackend(EvalSpec(encoding="no-such-encoding", task={"name": "hold"}))
 
 
 def test_spec_from_config_round_trips_the_task():

@@ -156,7 +156,8 @@ def test_worker_sigkilled_from_outside_mid_generation(cluster2):
 
 def test_unreachable_scheduler_is_a_user_error():
     with pytest.raises(UserError) as ei:
-        DaskBackend(standin_spec(), scheduler="tcp://127.0.0.1:9", connect_timeout=1.0)
+        DaskBackend(standin_spec(), scheduler="tcp://127.0.0.1:9", connect_timeout=1.0,
+                    evaluator=standin_evaluator)
     msg = str(ei.value)
     assert "tcp://127.0.0.1:9" in msg and "\n" not in msg and "backend.scheduler" in msg
 
@@ -170,4 +171,12 @@ def test_unreachable_scheduler_is_a_user_error():
 ])
 def test_bad_backend_arguments(kw, key):
     with pytest.raises(UserError, match=key):
-        DaskBackend(standin_spec(), **kw)
+        DaskBackend(standin_spec(), evaluator=standin_evaluator, **kw)
+
+
+def test_bad_spec_refused_before_any_worker_starts():
+    from neuroevo.backends import EvalSpec
+
+    spec = EvalSpec(encoding="no-such-encoding", task={"name": "hold"}, seed=0)
+    with pytest.raises(UserError, match="no-such-encoding"):
+        DaskBackend(spec, workers=1)
