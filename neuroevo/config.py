@@ -181,7 +181,12 @@ class TournamentSelection(_Strict):
     size: int = Field(3, ge=1)
 
 
-Selection = Annotated[Union[TournamentSelection], Field(discriminator="name")]
+class BestSelection(_Strict):
+    """deap.tools.selBest (truncation; the classic (mu + lambda) survivor selection)."""
+    name: Literal["best"]
+
+
+Selection = Annotated[Union[TournamentSelection, BestSelection], Field(discriminator="name")]
 
 
 def _mut_default():
@@ -209,10 +214,13 @@ class GAConfig(_Strict):
 
 
 class MuPlusLambdaConfig(_Strict):
-    """(mu + lambda): mu = population; lambda offspring by varOr; cxpb + mutpb <= 1."""
+    """(mu + lambda): mu = population; lambda offspring by varOr; cxpb + mutpb <= 1.
+
+    ``selection`` picks the survivors from parents + offspring (default best).
+    """
     name: Literal["mu_plus_lambda"]
     lambda_: Optional[int] = Field(None, alias="lambda", ge=1)
-    selection: Selection = Field(default_factory=_sel_default)
+    selection: Selection = Field(default_factory=lambda: BestSelection(name="best"))
     crossover: Crossover = Field(default_factory=_cx_default)
     mutation: Mutation = Field(default_factory=_mut_default)
     cxpb: float = Field(0.5, ge=0, le=1)
@@ -628,10 +636,12 @@ def _check_plant(cfg: ExperimentConfig, source: str, root):
         if key is None:
             m = re.match(r"^'?([A-Za-z_]\w*)'?:", msg)
             key = m.group(1) if m else None
-        if key is not None and msg.startswith(f"{key}:"):
-            msg = msg[len(key) + 1:].strip()
-        elif key is not None and msg.startswith(f"'{key}':"):
-            msg = msg[len(key) + 3:].strip()
+        if key is not None:
+            for pre in (f"'{key}':", f"{key}:"):
+                at = msg.find(pre)
+                if at >= 0:
+                    msg = msg[at + len(pre):].strip()
+                    break
         loc = ["plant", key] if key else ["plant"]
         line = _line_of(root, loc)
         where = f"{source}:{line}" if line is not None else source

@@ -1,0 +1,205 @@
+"""DEAP variation and selection operators, by name, on bounded float64 genomes.
+
+Individuals are :class:`Individual` (a ``list`` of floats with a DEAP
+``fitness``); fitness classes are made by :func:`fitness_class` without DEAP's
+module-global ``creator`` (one class per number of objectives, cached; every
+weight is -1: all objectives are costs).
+
+DEAP operators draw from Python's *global* ``random`` module.  The loop owns
+one Python random state (seeded from the experiment seed and saved in every
+checkpoint); :class:`PyRandom` swaps it into the global module around operator
+calls and takes it back out afterwards, so nothing else that uses ``random``
+disturbs it and a checkpoint captures it exactly.
+
+Operator parameters (``neuroevo.config``):
+
+- ``gaussian``: ``tools.mutGaussian(mu=0, sigma=sigma * (upper - lower), indpb)``,
+  then clipped to the bounds;
+- ``polynomial_bounded``: ``tools.mutPolynomialBounded(eta, lower, upper, indpb)``;
+- ``blend``: ``tools.cxBlend(alpha)``, then clipped;
+- ``sbx``: ``tools.cxSimulatedBinaryBounded(eta, lower, upper)``;
+- ``tournament``: ``tools.selTournament(tournsize=size)``; ``best``: ``tools.selBest``.
+"""
+from __future__ import annotations
+
+import random
+from functools import lru_cache
+
+import numpy as np
+from deap import base, tools
+
+__all__ = ["Individual", "fitness_class", "make_individuals", "genes_of", "fits_of",
+           "PyRandom", "Variation", "clone", "py_random_state", "seeded_py_state"]
+
+
+class Individual(list):
+    """A genome as a list of floats, with a DEAP ``fitness`` attribute."""
+    __slots__ = ("fitness",)
+
+
+@lru_cache(maxsize=None)
+def fitness_class(n_obj: int) -> type:
+    """A ``deap.base.Fitness`` subclass minimising ``n_obj`` objectives (no ``creator``)."""
+    return type(f"FitnessMin{n_obj}", (base.Fitness,), {"weights": (-1.0,) * n_obj})
+
+
+def make_individuals(genes: np.ndarray, fit: np.ndarray | None, n_obj: int) -> list:
+    """Individuals from genes ``(n, n_genes)`` and optional costs ``(n, n_obj)``."""
+    cls = fitness_class(n_obj)
+    out = []
+    rows = genes.tolist()
+    fits = fit.tolist() if fit is not None else None
+    for i, row in enumerate(rows):
+        ind = Individual(row)
+        ind.fitness = cls()
+        if fits is not None:
+            ind.fitness.values = tuple(fits[i])
+        out.append(ind)
+    return out
+
+
+def clone(ind: Individual) -> Individual:
+    """A fast copy (genes and fitness values); ``deepcopy`` is far slower for long genomes."""
+    new = Individual(ind)
+    new.fitness = type(ind.fitness)()
+    if ind.fitness.valid:
+        new.fitness.values = ind.fitness.values
+    return new
+
+
+def genes_of(inds) -> np.ndarray:
+    """``(n, n_genes)`` float64 array of the individuals' genes."""
+    return np.array(inds, dtype=np.float64)
+
+
+def fits_of(inds) -> np.ndarray:
+    """``(n, n_obj)`` float64 array of the individuals' fitness values (costs)."""
+    return np.array([ind.fitness.values for ind in inds], dtype=np.float64)
+
+
+def seeded_py_state(seed: int) -> list:
+    """The initial Python random state for an experiment seed (JSON-ready)."""
+    ss = np.random.SeedSequence([int(seed), 0x5EED_DEA9])
+    r = random.Random(int.from_bytes(ss.generate_state(4, np.uint64).tobytes(), "little"))
+    return state_to_json(r.getstate())
+
+
+def state_to_json(state) -> list:
+    """``random.getstate()`` -> JSON data (lists of ints)."""
+    version, internal, gauss = state
+    return [version, list(internal), gauss]
+
+
+def state_from_json(data) -> tuple:
+    """JSON data -> a ``random.setstate`` argument."""
+    version, internal, gauss = data
+    return (int(version), tuple(int(x) for x in internal), gauss)
+
+
+def py_random_state(state_json) -> "PyRandom":
+    return PyRandom(state_json)
+
+
+class PyRandom:
+    """Holds the loop's Python random state; ``with pr:`` makes it the global one."""
+
+    def __init__(self, state_json):
+        self.state = state_from_json(state_json)
+        self._saved = None
+
+    def __enter__(self):
+        self._saved = random.getstate()
+        random.setstate(self.state)
+        return self
+
+    def __exit__(self, *exc):
+        self.state = random.getstate()
+        random.setstate(self._saved)
+        self._saved = None
+        return False
+
+    def to_json(self) -> list:
+        return state_to_json(self.state)
+
+
+class Variation:
+    """Named DEAP operators bound to the gene bounds ``lower``/``upper`` ``(n_genes,)``."""
+
+    def __init__(self, crossover, mutation, lower: np.ndarray, upper: np.ndarray,
+                 selection=None):
+        self.lower = np.asarray(lower, dtype=np.float64)
+        self.upper = np.asarray(upper, dtype=np.float64)
+        if self.lower.shape != self.upper.shape or not np.all(self.upper > self.lower):
+            raise ValueError("encoding bounds: every upper must exceed its lower")
+        lo, up = self.lower.tolist(), self.upper.tolist()
+        self.cx = self._crossover(crossover, lo, up)
+        self.mut = self._mutation(mutation, lo, up)
+        self.sel = self._selection(selection) if selection is not None else None
+
+    def _crossover(self, c, lo, up):
+        if c is None:
+            return None
+        if c.name == "blend":
+            alpha = c.alpha
+            return lambda a, b: tools.cxBlend(a, b, alpha)
+        if c.name == "sbx":
+            eta = c.eta
+            return lambda a, b: tools.cxSimulatedBinaryBounded(a, b, eta, lo, up)
+        raise ValueError(f"unknown crossover {c.name!r}")
+
+    def _mutation(self, m, lo, up):
+        if m is None:
+            return None
+        if m.name == "gaussian":
+            sig = (m.sigma * (self.upper - self.lower)).tolist()
+            mu0 = [0.0] * len(sig)
+            indpb = m.indpb
+            return lambda a: tools.mutGaussian(a, mu0, sig, indpb)
+        if m.name == "polynomial_bounded":
+            eta, indpb = m.eta, m.indpb
+            return lambda a: tools.mutPolynomialBounded(a, eta, lo, up, indpb)
+        raise ValueError(f"unknown mutation {m.name!r}")
+
+    def _selection(self, s):
+        if s.name == "tournament":
+            size = s.size
+            return lambda inds, k: tools.selTournament(inds, k, tournsize=size)
+        if s.name == "best":
+            return lambda inds, k: tools.selBest(inds, k)
+        raise ValueError(f"unknown selection {s.name!r}")
+
+    def clip(self, genes: np.ndarray) -> np.ndarray:
+        """Genes ``(n, n_genes)`` clipped into the bounds (NaN never arises from these operators)."""
+        return np.clip(genes, self.lower, self.upper)
+
+    def var_and(self, offspring: list, cxpb: float, mutpb: float) -> list:
+        """deap.algorithms.varAnd with a fast clone; call inside ``with PyRandom``."""
+        off = [clone(ind) for ind in offspring]
+        for i in range(1, len(off), 2):
+            if random.random() < cxpb:
+                off[i - 1], off[i] = self.cx(off[i - 1], off[i])
+                del off[i - 1].fitness.values, off[i].fitness.values
+        for i in range(len(off)):
+            if random.random() < mutpb:
+                off[i], = self.mut(off[i])
+                del off[i].fitness.values
+        return off
+
+    def var_or(self, population: list, lambda_: int, cxpb: float, mutpb: float) -> list:
+        """deap.algorithms.varOr with a fast clone; call inside ``with PyRandom``."""
+        off = []
+        for _ in range(lambda_):
+            op = random.random()
+            if op < cxpb:
+                a, b = [clone(x) for x in random.sample(population, 2)]
+                a, b = self.cx(a, b)
+                del a.fitness.values
+                off.append(a)
+            elif op < cxpb + mutpb:
+                a = clone(random.choice(population))
+                a, = self.mut(a)
+                del a.fitness.values
+                off.append(a)
+            else:
+                off.append(clone(random.choice(population)))
+        return off
