@@ -12,12 +12,12 @@ range ends (3c)/(3d) and (47c)/(47d) are 0/0: the seed's limits are used there
 
 import math
 
-from numba import njit
+from plant.jit import law
 
 PI = math.pi
 
 
-@njit(cache=True)
+@law
 def interior_angles(theta, rho1, rho3):
     """Interior angles phi (at muscle 1's insertion) and psi (at muscle 2's).
 
@@ -30,11 +30,12 @@ def interior_angles(theta, rho1, rho3):
     return phi, psi
 
 
-@njit(cache=True)
-def muscle_lengths(theta, L1, L2, L3, phi, psi):
+@law
+def muscle_lengths(theta, L1, L2, L3, sphi, spsi):
     """Muscle lengths ``(l1, l2)`` [m] at joint angle ``theta``.
 
-    Uses the seed's law-of-sines forms with their limits at 0 and pi.
+    Uses the seed's law-of-sines forms with their limits at 0 and pi;
+    ``sphi``, ``spsi`` are sin(phi), sin(psi).
     """
     if theta >= PI:
         l1 = L1 + L2  # seed: lim_{theta->pi} l1
@@ -46,12 +47,12 @@ def muscle_lengths(theta, L1, L2, L3, phi, psi):
         # sin(theta) = sin(pi - theta): each numerator is written in the half-angle
         # its denominator uses, so l -> its limit exactly at both ends (no ulp of
         # pi leaking into a 0/0; docs/model.md "Numerics")
-        l1 = L2 * math.sin(PI - theta) / math.sin(phi)  # seed (3c)
-        l2 = L2 * math.sin(theta) / math.sin(psi)  # seed (3d)
+        l1 = L2 * math.sin(PI - theta) / sphi  # seed (3c)
+        l2 = L2 * math.sin(theta) / spsi  # seed (3d)
     return l1, l2
 
 
-@njit(cache=True)
+@law
 def angle_derivatives(theta, rho1, rho3):
     """``(dphi/dtheta, dpsi/dtheta)`` [-] from (47a)/(47b).
 
@@ -63,26 +64,29 @@ def angle_derivatives(theta, rho1, rho3):
     return dphi, dpsi
 
 
-@njit(cache=True)
-def length_derivatives(theta, L2, phi, psi, dphi, dpsi):
+@law
+def length_derivatives(theta, L2, sphi, cphi, spsi, cpsi, dphi, dpsi):
     """``(dl1/dtheta, dl2/dtheta)`` [m/rad]; zero at the range ends (seed V.C)."""
     if theta >= PI or theta <= 0.0:
         return 0.0, 0.0  # seed: "at these positions ... the derivatives are zero"
-    sphi = math.sin(phi)
-    spsi = math.sin(psi)
-    dl1 = L2 * (math.cos(theta) / sphi - math.sin(theta) * math.cos(phi) / (sphi * sphi) * dphi)  # seed (47c)
-    dl2 = -L2 * (math.cos(PI - theta) / spsi + math.sin(PI - theta) * math.cos(psi) / (spsi * spsi) * dpsi)  # seed (47d)
+    dl1 = L2 * (math.cos(theta) / sphi - math.sin(theta) * cphi / (sphi * sphi) * dphi)  # seed (47c)
+    dl2 = -L2 * (math.cos(PI - theta) / spsi + math.sin(PI - theta) * cpsi / (spsi * spsi) * dpsi)  # seed (47d)
     return dl1, dl2
 
 
-@njit(cache=True)
+@law
 def geometry(theta, L1, L2, L3, rho1, rho3):
     """Everything the step needs from the geometry at ``theta``.
 
-    Returns ``(phi, psi, l1, l2, dl1, dl2, dphi, dpsi)`` with lengths in m.
+    Returns ``(sin phi, cos phi, sin psi, cos psi, l1, l2, dl1/dtheta,
+    dl2/dtheta, dphi/dtheta, dpsi/dtheta)``, lengths in m.
     """
     phi, psi = interior_angles(theta, rho1, rho3)
-    l1, l2 = muscle_lengths(theta, L1, L2, L3, phi, psi)
+    sphi = math.sin(phi)
+    cphi = math.cos(phi)
+    spsi = math.sin(psi)
+    cpsi = math.cos(psi)
+    l1, l2 = muscle_lengths(theta, L1, L2, L3, sphi, spsi)
     dphi, dpsi = angle_derivatives(theta, rho1, rho3)
-    dl1, dl2 = length_derivatives(theta, L2, phi, psi, dphi, dpsi)
-    return phi, psi, l1, l2, dl1, dl2, dphi, dpsi
+    dl1, dl2 = length_derivatives(theta, L2, sphi, cphi, spsi, cpsi, dphi, dpsi)
+    return sphi, cphi, spsi, cpsi, l1, l2, dl1, dl2, dphi, dpsi

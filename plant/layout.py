@@ -87,7 +87,18 @@ JS_CONTACT_F = 4   # obstacle contact force on the last step [N]
 JS_TS = 5          # joint spring torque T_s (1) on the last step [N m]
 JS_DPRIME = 6      # D' used on the last step [1/s^2]
 JS_TORQUE_EXT = 7  # external torque on the last step [N m]
-NJS = 8
+# geometry at the current theta, kept so the next step need not recompute it
+JS_SPHI = 8        # sin(phi) (3a)
+JS_CPHI = 9        # cos(phi)
+JS_SPSI = 10       # sin(psi) (3b)
+JS_CPSI = 11       # cos(psi)
+JS_L1 = 12         # muscle-1 length (3c) [m]
+JS_L2 = 13         # muscle-2 length (3d) [m]
+JS_DL1 = 14        # dl1/dtheta (47c) [m/rad]
+JS_DL2 = 15        # dl2/dtheta (47d) [m/rad]
+JS_DPHI = 16       # dphi/dtheta (47a)
+JS_DPSI = 17       # dpsi/dtheta (47b)
+NJS = 18
 
 # ---- motor-unit state ms ---------------------------------------------------------
 MS_QC = 0          # contractile force Q_C (38) [gf]

@@ -7,14 +7,14 @@ D = thetaddot [rad/s^2], D' = dD/dtheta [1/s^2].
 
 import math
 
-from numba import njit
+from plant.jit import law
 
 from plant.muscle import unit_step
 
 PI = math.pi
 
 
-@njit(cache=True)
+@law
 def joint_spring_torque(theta, omega, K_s, B_s, chi):
     """Clockwise torque T_s of the torsional spring near pi (1), and dT_s/dtheta."""
     u = unit_step(theta - PI + chi)  # seed (2)
@@ -22,7 +22,7 @@ def joint_spring_torque(theta, omega, K_s, B_s, chi):
     return Ts, K_s * u  # seed (46): -K_s u(theta_0 - pi + chi)
 
 
-@njit(cache=True)
+@law
 def zero_stop_torque(theta, omega, K_s, B_s, chi, enabled):
     """Counterclockwise torque of the mirror stop below chi (addition).
 
@@ -35,7 +35,7 @@ def zero_stop_torque(theta, omega, K_s, B_s, chi, enabled):
     return (K_s * (chi - theta) - B_s * omega) * u, -K_s * u
 
 
-@njit(cache=True)
+@law
 def obstacle_torque(theta, omega, on, angle, direction, K_obs, B_obs, arm):
     """Compliant obstacle (addition, for the cutaneous sensors).
 
@@ -54,13 +54,13 @@ def obstacle_torque(theta, omega, on, angle, direction, K_obs, B_obs, arm):
     return -direction * push, -K_obs, push / arm
 
 
-@njit(cache=True)
+@law
 def weight_torque(theta, m, g, L_com):
     """Weight torque (4c), counterclockwise toward pi (seed-notes item 6), and d/dtheta."""
     return L_com * m * g * math.sin(theta), L_com * m * g * math.cos(theta)  # seed (4c), (46)
 
 
-@njit(cache=True)
+@law
 def linear_step(omega0, D, Dp, dt):
     """Exact solution of (44b) over one step from ``S = (0, omega0)``.
 

@@ -9,7 +9,7 @@ them.  Departures from the literal seed are numbered as in
 
 import math
 
-from numba import njit
+from plant.jit import law
 
 from plant.layout import (
     REGION_FAST,
@@ -20,7 +20,7 @@ from plant.layout import (
 )
 
 
-@njit(cache=True)
+@law
 def unit_step(x):
     """u(x) of (2): 1 for x > 0, 0.5 at 0, 0 below."""
     if x > 0.0:
@@ -30,7 +30,7 @@ def unit_step(x):
     return 0.0
 
 
-@njit(cache=True)
+@law
 def force_length(lam):
     """Tension-length factor A(lam) (10b) and dA/dlam (54b), lam = l / l0.
 
@@ -59,7 +59,7 @@ def force_length(lam):
     return A, dA
 
 
-@njit(cache=True)
+@law
 def sec_stiffness(x2, K0, alpha_s):
     """SEC stiffness K_SEC(x2) (18a) and dK_SEC/dx2 [gf/cm^2], for x2 >= 0.
 
@@ -72,12 +72,13 @@ def sec_stiffness(x2, K0, alpha_s):
         K = K0 * (1.0 + ax * (0.5 + ax / 6.0))  # series of (18a)
         dK = K0 * alpha_s * (0.5 + ax / 3.0)  # series of (53)'s K_0
         return K, dK
-    K = K0 * math.expm1(ax) / ax  # seed (18a)
-    dK = (K0 * math.exp(ax) - K) / x2  # seed (53): K_0
+    e = math.exp(ax)  # one exp serves both (the series covers small ax)
+    K = K0 * (e - 1.0) / ax  # seed (18a)
+    dK = (K0 * e - K) / x2  # seed (53): K_0
     return K, dK
 
 
-@njit(cache=True)
+@law
 def pec_tension(l, l0, K_pec0, alpha):
     """Parallel elastic tension T_PEC (16) [gf] and dT_PEC/dl (49) [gf/cm]."""
     dlam = (l - l0) / l0
@@ -90,13 +91,13 @@ def pec_tension(l, l0, K_pec0, alpha):
     return 0.0, 0.0  # seed (14): u(l - l0) = 0
 
 
-@njit(cache=True)
+@law
 def contractile_force(qc, decay, pulse, c0):
     """Contractile force Q_C after one step (38) [gf]; ``decay = e^{-dt/tau}``."""
     return qc * decay + pulse * c0 * (1.0 - decay)  # seed (38)
 
 
-@njit(cache=True)
+@law
 def desens_first_block(y, p_prev, eps):
     """First desensitization block (39): returns ``(y_t, z_t)``.
 
@@ -107,7 +108,7 @@ def desens_first_block(y, p_prev, eps):
     return y_new, z
 
 
-@njit(cache=True)
+@law
 def desens_second_block(zeta, h, c0_nom):
     """Decimated block (40a)/(40b), run every 10th step on every 10th z.
 
@@ -120,7 +121,7 @@ def desens_second_block(zeta, h, c0_nom):
     return zeta_new, 0.05 * zeta_new * c0_nom  # seed (40b)
 
 
-@njit(cache=True)
+@law
 def motor_unit_update(l, qc, x1_old, x1dot_old, K0, alpha_s, a, b, l0, dt,
                       force_region, force_cap):
     """One step of a motor unit's CE/damper/SEC at muscle length l = l(t - dt).

@@ -7,7 +7,7 @@ drive is a rate [Hz], linear in its stimulus, clipped to ``[0, rate_max]``.
 The gains are plant parameters (``docs/parameters.md``).
 """
 
-from numba import njit
+from plant.jit import law
 
 from plant.layout import (
     PJ_CHI, PJ_G_CUT, PJ_G_IA_L, PJ_G_IA_V, PJ_G_IB, PJ_G_II, PJ_G_III,
@@ -17,7 +17,7 @@ from plant.layout import (
 )
 
 
-@njit(cache=True)
+@law
 def _rate(x, rmax):
     if x <= 0.0:
         return 0.0
@@ -26,7 +26,7 @@ def _rate(x, rmax):
     return x
 
 
-@njit(cache=True)
+@law
 def afferents(pj, pm, sens, theta, omega, l1, l2, v1, v2, F1, F2,
               bulge1, bulge2, Ts, f_contact):
     """Fill ``sens`` ``(N_SENS,)`` [Hz] from the state at the end of a step.

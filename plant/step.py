@@ -17,12 +17,13 @@ One step from t - dt to t, in the seed's order:
 
 import math
 
-from numba import njit
+from plant.jit import law
 
 from plant.geometry import geometry
 from plant.layout import (
     JS_CONTACT_F, JS_DPRIME, JS_LIMIT, JS_OMEGA, JS_STEP, JS_THETA, JS_TORQUE_EXT,
-    JS_TS, MO_DFDL, MO_FORCE, MO_LENGTH, MO_VELOCITY, MS_C0, MS_P_PREV, MS_QC,
+    JS_TS, JS_SPHI, JS_CPHI, JS_SPSI, JS_CPSI, JS_L1, JS_L2, JS_DL1, JS_DL2, JS_DPHI,
+    JS_DPSI, MO_DFDL, MO_FORCE, MO_LENGTH, MO_VELOCITY, MS_C0, MS_P_PREV, MS_QC,
     MS_REGION, MS_TSEC, MS_X1, MS_X1DOT, MS_Y, MS_ZETA, NJS, PJ_BS, PJ_CHI, PJ_DESENS_EPS, PJ_DPRIME_FD, PJ_DT, PJ_FD_H,
     PJ_FMULT, PJ_G, PJ_GF_TO_N, PJ_IJ, PJ_KS, PJ_L1, PJ_L2, PJ_L3, PJ_LCOM,
     PJ_MASS, PJ_OBS_ANGLE, PJ_OBS_ARM, PJ_OBS_B, PJ_OBS_DIR, PJ_OBS_K, PJ_OBS_ON,
@@ -43,16 +44,16 @@ PI = math.pi
 M_TO_CM = 100.0
 
 
-@njit(cache=True)
-def net_torque(pj, theta, omega, F1, F2, phi, psi, ext_torque):
+@law
+def net_torque(pj, theta, omega, F1, F2, sphi, spsi, ext_torque):
     """Net counterclockwise torque on the limb [N m] and its parts.
 
     Returns ``(T_L, T_s, T_stop, T_obstacle, dT_s, dT_stop, dT_obstacle,
     f_contact)``: (5) plus the additions (zero stop, obstacle, external torque).
     """
     Tw, _ = weight_torque(theta, pj[PJ_MASS], pj[PJ_G], pj[PJ_LCOM])  # seed (4c)
-    T1 = pj[PJ_L1] * F1 * math.sin(phi)  # seed (4a), clockwise
-    T2 = pj[PJ_L3] * F2 * math.sin(psi)  # seed (4b), counterclockwise
+    T1 = pj[PJ_L1] * F1 * sphi  # seed (4a), clockwise
+    T2 = pj[PJ_L3] * F2 * spsi  # seed (4b), counterclockwise
     Ts, dTs = joint_spring_torque(theta, omega, pj[PJ_KS], pj[PJ_BS], pj[PJ_CHI])  # seed (1)
     Tz, dTz = zero_stop_torque(theta, omega, pj[PJ_KS], pj[PJ_BS], pj[PJ_CHI], pj[PJ_STOP0])
     To, dTo, fc = obstacle_torque(theta, omega, pj[PJ_OBS_ON], pj[PJ_OBS_ANGLE],
@@ -61,7 +62,21 @@ def net_torque(pj, theta, omega, F1, F2, phi, psi, ext_torque):
     return TL, Ts, Tz, To, dTs, dTz, dTo, fc
 
 
-@njit(cache=True)
+@law
+def _store_geometry(js, sphi, cphi, spsi, cpsi, l1, l2, dl1, dl2, dphi, dpsi):
+    js[JS_SPHI] = sphi
+    js[JS_CPHI] = cphi
+    js[JS_SPSI] = spsi
+    js[JS_CPSI] = cpsi
+    js[JS_L1] = l1
+    js[JS_L2] = l2
+    js[JS_DL1] = dl1
+    js[JS_DL2] = dl2
+    js[JS_DPHI] = dphi
+    js[JS_DPSI] = dpsi
+
+
+@law
 def _muscle_force(pj, pm, m, l_cm, sum_tsec, sum_dtsec):
     """Muscle force F (41) [N] and dF/dl (48) [N/m] from the summed SEC terms."""
     Tp, dTp = pec_tension(l_cm, pm[m, PM_L0], pm[m, PM_KPEC0], pm[m, PM_ALPHA])  # seed (16), (49)
@@ -71,7 +86,7 @@ def _muscle_force(pj, pm, m, l_cm, sum_tsec, sum_dtsec):
     return F, dF
 
 
-@njit(cache=True)
+@law
 def plant_init(pj, pmu, pm, theta0, omega0, js, ms, mo, sens):
     """Fill a fresh plant state at ``theta0`` [rad], ``omega0`` [rad/s].
 
@@ -83,8 +98,9 @@ def plant_init(pj, pmu, pm, theta0, omega0, js, ms, mo, sens):
         js[k] = 0.0
     js[JS_THETA] = theta0
     js[JS_OMEGA] = omega0
-    phi, psi, l1m, l2m, dl1, dl2, dphi, dpsi = geometry(
+    sphi, cphi, spsi, cpsi, l1m, l2m, dl1, dl2, dphi, dpsi = geometry(
         theta0, pj[PJ_L1], pj[PJ_L2], pj[PJ_L3], pj[PJ_RHO1], pj[PJ_RHO3])
+    _store_geometry(js, sphi, cphi, spsi, cpsi, l1m, l2m, dl1, dl2, dphi, dpsi)
     l1 = l1m * M_TO_CM
     l2 = l2m * M_TO_CM
     for u in range(pmu.shape[0]):
@@ -108,7 +124,7 @@ def plant_init(pj, pmu, pm, theta0, omega0, js, ms, mo, sens):
     mo[1, MO_FORCE] = F2
     mo[0, MO_DFDL] = dF1
     mo[1, MO_DFDL] = dF2
-    TL, Ts, Tz, To, dTs, dTz, dTo, fc = net_torque(pj, theta0, omega0, F1, F2, phi, psi, 0.0)
+    TL, Ts, Tz, To, dTs, dTz, dTo, fc = net_torque(pj, theta0, omega0, F1, F2, sphi, spsi, 0.0)
     js[JS_TS] = Ts
     js[JS_CONTACT_F] = fc
     b1 = max(pm[0, PM_L0] - l1, 0.0) / M_TO_CM
@@ -117,7 +133,7 @@ def plant_init(pj, pmu, pm, theta0, omega0, js, ms, mo, sens):
               F1, F2, b1, b2, Ts, fc)
 
 
-@njit(cache=True)
+@law
 def plant_step(pj, pmu, pm, js, ms, mo, sens, pulses, ext_torque):
     """Advance one plant step of ``pj[PJ_DT]`` seconds, in place.
 
@@ -139,8 +155,17 @@ def plant_step(pj, pmu, pm, js, ms, mo, sens, pulses, ext_torque):
     eps = pj[PJ_DESENS_EPS]
     fd = pj[PJ_DPRIME_FD] != 0.0
 
-    # 1. geometry at theta_0: l(t - dt)
-    phi, psi, l1m, l2m, dl1, dl2, dphi, dpsi = geometry(theta0, L1, L2, L3, rho1, rho3)  # seed (3), (47)
+    # 1. geometry at theta_0 (kept from the last step): l(t - dt), seed (3), (47)
+    sphi = js[JS_SPHI]
+    cphi = js[JS_CPHI]
+    spsi = js[JS_SPSI]
+    cpsi = js[JS_CPSI]
+    l1m = js[JS_L1]
+    l2m = js[JS_L2]
+    dl1 = js[JS_DL1]
+    dl2 = js[JS_DL2]
+    dphi = js[JS_DPHI]
+    dpsi = js[JS_DPSI]
     l1 = l1m * M_TO_CM
     l2 = l2m * M_TO_CM
     # finite-difference D' evaluates D at theta_0 +- h with every unit's branch held
@@ -150,18 +175,18 @@ def plant_step(pj, pmu, pm, js, ms, mo, sens, pulses, ext_torque):
     l2p = l2
     l1n = l1
     l2n = l2
-    phip = phi
-    psip = psi
-    phin = phi
-    psin = psi
+    sphip = sphi
+    spsip = spsi
+    sphin = sphi
+    spsin = spsi
     if fd:
         h = pj[PJ_FD_H]
         th_p = min(theta0 + h, PI)
         th_n = max(theta0 - h, 0.0)
-        phip, psip, a1, a2, _, _, _, _ = geometry(th_p, L1, L2, L3, rho1, rho3)
+        sphip, _, spsip, _, a1, a2, _, _, _, _ = geometry(th_p, L1, L2, L3, rho1, rho3)
         l1p = a1 * M_TO_CM
         l2p = a2 * M_TO_CM
-        phin, psin, a1, a2, _, _, _, _ = geometry(th_n, L1, L2, L3, rho1, rho3)
+        sphin, _, spsin, _, a1, a2, _, _, _, _ = geometry(th_n, L1, L2, L3, rho1, rho3)
         l1n = a1 * M_TO_CM
         l2n = a2 * M_TO_CM
 
@@ -235,21 +260,21 @@ def plant_step(pj, pmu, pm, js, ms, mo, sens, pulses, ext_torque):
 
     # 4. D and D'
     Ij = pj[PJ_IJ]
-    TL, Ts, Tz, To, dTs, dTz, dTo, fc = net_torque(pj, theta0, omega0, F1, F2, phi, psi, ext_torque)
+    TL, Ts, Tz, To, dTs, dTz, dTo, fc = net_torque(pj, theta0, omega0, F1, F2, sphi, spsi, ext_torque)
     D = TL / Ij  # seed (42)
     if fd:
         F1p, _ = _muscle_force(pj, pm, 0, l1p, sTp1, 0.0)
         F2p, _ = _muscle_force(pj, pm, 1, l2p, sTp2, 0.0)
         F1n, _ = _muscle_force(pj, pm, 0, l1n, sTn1, 0.0)
         F2n, _ = _muscle_force(pj, pm, 1, l2n, sTn2, 0.0)
-        TLp = net_torque(pj, th_p, omega0, F1p, F2p, phip, psip, ext_torque)[0]
-        TLn = net_torque(pj, th_n, omega0, F1n, F2n, phin, psin, ext_torque)[0]
+        TLp = net_torque(pj, th_p, omega0, F1p, F2p, sphip, spsip, ext_torque)[0]
+        TLn = net_torque(pj, th_n, omega0, F1n, F2n, sphin, spsin, ext_torque)[0]
         Dp = (TLp - TLn) / ((th_p - th_n) * Ij)
     else:
         _, dTw = weight_torque(theta0, pj[PJ_MASS], pj[PJ_G], pj[PJ_LCOM])
         Dp = (dTw
-              + L3 * F2 * math.cos(psi) * dpsi + L3 * math.sin(psi) * dF2 * dl2
-              - L1 * F1 * math.cos(phi) * dphi - L1 * math.sin(phi) * dF1 * dl1
+              + L3 * F2 * cpsi * dpsi + L3 * spsi * dF2 * dl2
+              - L1 * F1 * cphi * dphi - L1 * sphi * dF1 * dl1
               - dTs + dTz + dTo) / Ij  # seed (46)
 
     # 5. mechanical step
@@ -275,7 +300,12 @@ def plant_step(pj, pmu, pm, js, ms, mo, sens, pulses, ext_torque):
     js[JS_TORQUE_EXT] = ext_torque
 
     # 6. outputs and afferents at the new state
-    phi_e, psi_e, e1, e2, de1, de2, _, _ = geometry(theta, L1, L2, L3, rho1, rho3)
+    g = geometry(theta, L1, L2, L3, rho1, rho3)
+    _store_geometry(js, g[0], g[1], g[2], g[3], g[4], g[5], g[6], g[7], g[8], g[9])
+    e1 = g[4]
+    e2 = g[5]
+    de1 = g[6]
+    de2 = g[7]
     v1 = de1 * omega
     v2 = de2 * omega
     mo[0, MO_LENGTH] = e1
