@@ -39,25 +39,25 @@ __all__ = [
 ENCODER_NOISE_STREAM = 0x656E63  # "enc"
 
 
-@njit(cache=True, inline="always")
-def encoder_step(phase, j, inc):
-    """Advance encoder ``j`` by one sub-step; return 1 if it emits a pulse.
+@njit(cache=True)
+def encoder_step(phase, inc):
+    """One sub-step of one encoder: returns ``(phase, fired)``.
 
-    ``phase``: ``(n_in,)`` float64 encoder phases [cycles], mutated.
-    ``inc``: phase increment of this sub-step, rate * dt_n (>= 0) [cycles].
+    ``phase`` [cycles] in [0, 1]; ``inc`` = rate * dt_n (>= 0) [cycles].
+    Fires when the phase reaches 1 and keeps the remainder; saturated
+    (rate >= 1/dt_n) it fires every sub-step with the phase capped at 1.
     """
-    p = phase[j] + inc
+    p = phase + inc
     fired = 0
     if p >= 1.0:
         fired = 1
         p -= 1.0
-        if p > 1.0:  # saturated: rate >= 1/dt_n, one pulse per sub-step
+        if p > 1.0:
             p = 1.0
-    phase[j] = p
-    return fired
+    return p, fired
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def command_rates(target, centers, width, rate_max, rate_base, out):
     """Fill ``out`` ``(n_cmd,)`` with the command neurons' rates [Hz].
 
@@ -77,7 +77,7 @@ def command_rates_np(target, centers, width, rate_max, rate_base):
     return rate_base + rate_max * np.exp(-0.5 * z * z)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def encoder_increments(sens, cmd, dt_n, noise, inc):
     """Fill ``inc`` ``(n_sens + n_cmd,)`` with per-sub-step phase increments.
 

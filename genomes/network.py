@@ -30,7 +30,7 @@ import numpy as np
 from numba import njit, prange
 
 from genomes.encoders import encoder_increments, encoder_step
-from genomes.neurons import lif_propagators, lif_update
+from genomes.neurons import lif_propagators, lif_step
 
 __all__ = [
     "NetworkArrays",
@@ -237,7 +237,7 @@ def network_reset(phase, v, i_e, i_i, refr, ring_e, ring_i, spk, v_reset):
     spk[:] = 0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def network_substep(t, inc, phase, v, i_e, i_i, refr, ring_e, ring_i, spk,
                     w, delay, decay_m, bias_term, prop_e, prop_i, theta,
                     decay_e, decay_i, v_reset, n_ref):
@@ -255,7 +255,7 @@ def network_substep(t, inc, phase, v, i_e, i_i, refr, ring_e, ring_i, spk,
     ``decay_e, decay_i, v_reset, n_ref``.
 
     Order: encoders emit; each LIF neuron takes the current arriving now,
-    integrates and fires (:func:`genomes.neurons.lif_update`); then the spikes
+    integrates and fires (:func:`genomes.neurons.lif_step`); then the spikes
     of inputs and interneurons are scheduled into the rings at
     ``t + delay`` (delay >= 1, so nothing arrives within its own sub-step).
     Allocates nothing.
@@ -267,13 +267,17 @@ def network_substep(t, inc, phase, v, i_e, i_i, refr, ring_e, ring_i, spk,
     slot = t % L
     count = 0
     for j in range(n_in):
-        f = encoder_step(phase, j, inc[j])
+        phase[j], f = encoder_step(phase[j], inc[j])
         spk[j] = f
         count += f
     for i in range(n_post):
-        f = lif_update(i, slot, v, i_e, i_i, refr, ring_e, ring_i,
-                       decay_m, bias_term, prop_e, prop_i, theta,
-                       decay_e, decay_i, v_reset, n_ref)
+        ie = i_e[i] + ring_e[i, slot]
+        ii = i_i[i] + ring_i[i, slot]
+        ring_e[i, slot] = 0.0
+        ring_i[i, slot] = 0.0
+        v[i], i_e[i], i_i[i], refr[i], f = lif_step(
+            v[i], ie, ii, refr[i], decay_m[i], bias_term[i], prop_e[i], prop_i[i], theta[i],
+            decay_e, decay_i, v_reset, n_ref)
         spk[n_in + i] = f
         count += f
     for j in range(n_pre):
@@ -291,7 +295,7 @@ def network_substep(t, inc, phase, v, i_e, i_i, refr, ring_e, ring_i, spk,
     return count
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def or_motor_pulses(spk, mn0, pulses):
     """OR this sub-step's motoneuron spikes ``spk[mn0:mn0 + n_mu]`` into ``pulses`` ``(n_mu,)`` uint8.
 
@@ -328,25 +332,34 @@ def _run_one(k, rates, noise, has_noise, record, substeps, dt_n,
     n_in = rates.shape[2]
     n_mu = pulses.shape[2]
     nn = spk.shape[1]
-    zero_noise_row = noise[0, 0]
-    network_reset(phase[k], v[k], i_e[k], i_i[k], refr[k], ring_e[k], ring_i[k], spk[k], v_reset)
+    # row views hoisted out of the step loops (a view per call costs time)
+    wk, dk = w[k], delay[k]
+    dmk, btk, pek, pik, thk = decay_m[k], bias_term[k], prop_e[k], prop_i[k], theta[k]
+    phk, vk, iek, iik, rfk = phase[k], v[k], i_e[k], i_i[k], refr[k]
+    rek, rik, sk, inck = ring_e[k], ring_i[k], spk[k], inc[k]
+    ck, pk = counts[k], pulses[k]
+    network_reset(phk, vk, iek, iik, rfk, rek, rik, sk, v_reset)
     t = 0
     for step in range(n_steps):
-        nrow = noise[k, step] if has_noise else zero_noise_row
-        encoder_increments(rates[k, step, :n_sens], rates[k, step, n_sens:n_in], dt_n, nrow, inc[k])
+        if has_noise:
+            encoder_increments(rates[k, step, :n_sens], rates[k, step, n_sens:n_in], dt_n,
+                               noise[k, step], inck)
+        else:
+            encoder_increments(rates[k, step, :n_sens], rates[k, step, n_sens:n_in], dt_n,
+                               noise[0, 0], inck)
+        pstep = pk[step]
         for m in range(n_mu):
-            pulses[k, step, m] = 0
+            pstep[m] = 0
         for s in range(substeps):
-            network_substep(t, inc[k], phase[k], v[k], i_e[k], i_i[k], refr[k],
-                            ring_e[k], ring_i[k], spk[k],
-                            w[k], delay[k], decay_m[k], bias_term[k], prop_e[k], prop_i[k],
-                            theta[k], decay_e, decay_i, v_reset, n_ref)
-            or_motor_pulses(spk[k], mn0, pulses[k, step])
+            network_substep(t, inck, phk, vk, iek, iik, rfk, rek, rik, sk,
+                            wk, dk, dmk, btk, pek, pik, thk,
+                            decay_e, decay_i, v_reset, n_ref)
+            or_motor_pulses(sk, mn0, pstep)
             for q in range(nn):
-                counts[k, q] += spk[k, q]
+                ck[q] += sk[q]
             if record:
                 for q in range(nn):
-                    raster[k, t, q] = spk[k, q]
+                    raster[k, t, q] = sk[q]
             t += 1
 
 

@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["lif_propagators", "lif_update", "analytic_isi"]
+__all__ = ["lif_propagators", "lif_step", "analytic_isi"]
 
 
 def lif_propagators(tau_m: np.ndarray, tau_syn: float, dt: float):
@@ -73,38 +73,31 @@ def analytic_isi(drive_mv: float, theta_mv: float, tau_m_s: float, t_ref_s: floa
     return t_ref_s + tau_m_s * float(np.log(drive_mv / (drive_mv - theta_mv)))
 
 
-@njit(cache=True, inline="always")
-def lif_update(i, slot, v, i_e, i_i, refr, ring_e, ring_i,
-               decay_m, bias_term, prop_e, prop_i, theta,
-               decay_e, decay_i, v_reset, n_ref):
-    """Advance LIF neuron ``i`` by one sub-step in place; return 1 if it spiked.
+@njit(cache=True)
+def lif_step(v, ie, ii, refr, decay_m, bias_term, prop_e, prop_i, theta,
+             decay_e, decay_i, v_reset, n_ref):
+    """One exact sub-step of one LIF neuron (scalars in, scalars out).
 
-    ``slot`` is the ring-buffer column of this sub-step (``t % ring_len``): the
-    current delivered for now is added to I_e / I_i and the column is zeroed.
-    Then the membrane is integrated exactly (or held at ``v_reset`` while the
-    refractory counter ``refr[i]`` [sub-steps] is positive), the threshold is
-    tested, and both synaptic currents decay by one sub-step.
+    Inputs: membrane ``v`` [mV]; synaptic currents ``ie``, ``ii`` [mV] (R*I,
+    including the current that arrives at this sub-step); refractory
+    sub-steps left ``refr``; the neuron's factors ``decay_m``, ``bias_term``
+    (= B (1 - decay_m)) [mV], ``prop_e``, ``prop_i``; threshold ``theta`` [mV];
+    template ``decay_e``, ``decay_i``, ``v_reset`` [mV], ``n_ref`` [sub-steps].
 
-    Rows (one individual): ``v, i_e, i_i, decay_m, bias_term, prop_e, prop_i,
-    theta``: ``(n_post,)`` float64; ``refr`` ``(n_post,)`` int32;
-    ``ring_e, ring_i`` ``(n_post, ring_len)`` float64.  ``bias_term`` is
-    ``B (1 - decay_m)`` [mV].
+    Returns ``(v, ie, ii, refr, fired)``: the state one sub-step later and 1 if
+    the neuron fired at this sub-step (then ``v = v_reset``, ``refr = n_ref``).
+    While refractory the membrane is held at ``v_reset``; the synaptic
+    currents always decay.  Scalar arguments only: numba passes arrays with
+    reference counting, which costs ~100 ns a call in an inner loop.
     """
-    ie = i_e[i] + ring_e[i, slot]
-    ii = i_i[i] + ring_i[i, slot]
-    ring_e[i, slot] = 0.0
-    ring_i[i, slot] = 0.0
     fired = 0
-    if refr[i] > 0:
-        refr[i] -= 1
-        v[i] = v_reset
+    if refr > 0:
+        refr -= 1
+        v = v_reset
     else:
-        vi = v[i] * decay_m[i] + bias_term[i] + ie * prop_e[i] + ii * prop_i[i]
-        if vi >= theta[i]:
+        v = v * decay_m + bias_term + ie * prop_e + ii * prop_i
+        if v >= theta:
             fired = 1
-            vi = v_reset
-            refr[i] = n_ref
-        v[i] = vi
-    i_e[i] = ie * decay_e
-    i_i[i] = ii * decay_i
-    return fired
+            v = v_reset
+            refr = n_ref
+    return v, ie * decay_e, ii * decay_i, refr, fired
