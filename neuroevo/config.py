@@ -667,9 +667,16 @@ def _check_encoding(cfg, source, root, plant_params=None, build=False):
         raise UserError(f"{where}: encoding.name: unknown encoding {name!r} "
                         f"(expected one of: {', '.join(sorted(registry))})")
     try:
-        return make(name, **dict(cfg.encoding.params))
-    except UserError:
-        raise
+        enc = make(name, **dict(cfg.encoding.params))
+    except UserError as exc:
+        msg = str(exc).strip().splitlines()[0]
+        msg = re.sub(r"^encoding '[^']*':\s*", "", msg)
+        m = re.match(r"^([A-Za-z_]\w*(?:\.\w+)*): (.*)$", msg)
+        loc = ["encoding", "params"] + (m.group(1).split(".") if m else [])
+        msg = m.group(2) if m else msg
+        line = _line_of(root, loc)
+        where = f"{source}:{line}" if line is not None else source
+        raise UserError(f"{where}: {'.'.join(loc)}: {msg}") from None
     except (ValueError, TypeError, KeyError, ValidationError) as exc:
         if isinstance(exc, ValidationError):
             e = exc.errors(include_url=False)[0]
@@ -683,3 +690,22 @@ def _check_encoding(cfg, source, root, plant_params=None, build=False):
         line = _line_of(root, loc)
         where = f"{source}:{line}" if line is not None else source
         raise UserError(f"{where}: {'.'.join(loc)}: {msg}") from None
+    _check_n_mu(cfg, enc, plant_params, source, root)
+    return enc
+
+
+def _check_n_mu(cfg, enc, plant_params, source, root):
+    """The encoding's motoneurons must match the plant's motor units (one per unit)."""
+    if plant_params is None:
+        try:
+            plant_params = _check_plant(cfg, source, root)
+        except UserError:
+            return
+    n_enc = getattr(getattr(enc, "params", None), "n_mu", None)
+    n_plant = getattr(plant_params, "n_mu", None)
+    if n_enc is not None and n_plant is not None and int(n_enc) != int(n_plant):
+        where_loc = ["encoding", "params", "n_mu"]
+        line = _line_of(root, where_loc) or _line_of(root, ["encoding"])
+        where = f"{source}:{line}" if line is not None else source
+        raise UserError(f"{where}: encoding.params.n_mu: must equal the plant's motor units "
+                        f"({n_plant}, from its mix), got {n_enc}")

@@ -1,0 +1,303 @@
+"""The ``neuroevo`` command line.
+
+Subcommands (``neuroevo SUBCOMMAND --help`` for each)::
+
+    run EXPERIMENT.yaml [--out RUN_DIR] [--generations N] [--seed S] [--backend local|dask]
+                        [--threads T] [--scheduler ADDR] [--workers W] [--set KEY=VALUE ...]
+    resume RUN_DIR [--generations N] [--force]
+    replay RUN_DIR [--generation G] [--out FILE] [--plots DIR]
+    validate EXPERIMENT.yaml [--set KEY=VALUE ...] [--print]
+    inspect RUN_DIR [--json]
+    schema [--out FILE]
+    bench [--quick] [--skip-cold]
+    demo [--out RUN_DIR] [--generations N]
+
+Exit status: 0 success; 2 user error (bad or missing file, bad key, type or
+range, unknown name, refused resume): one line on stderr, no traceback;
+1 anything else (an internal error, with its traceback); 130 interrupted.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import sys
+from typing import Optional, Sequence
+
+import yaml
+
+from neuroevo.errors import UserError
+
+__all__ = ["main", "build_parser"]
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (exit status 2)."""
+
+    def error(self, message):  # noqa: D401 - argparse API
+        self.exit(2, f"error: {self.prog}: {message} (see --help)\n")
+
+
+def _overrides(args) -> dict:
+    """Dotted-key overrides from the run/validate flags."""
+    ov: dict = {}
+    for item in getattr(args, "set", None) or []:
+        if "=" not in item:
+            raise UserError(f"--set {item!r}: expected KEY=VALUE (e.g. --set population=8)")
+        key, _, text = item.partition("=")
+        key = key.strip()
+        if not key or any(not p for p in key.split(".")):
+            raise UserError(f"--set {item!r}: bad key {key!r}")
+        try:
+            ov[key] = yaml.safe_load(text) if text.strip() else ""
+        except yaml.YAMLError:
+            raise UserError(f"--set {item!r}: cannot parse the value {text!r}") from None
+    if getattr(args, "generations", None) is not None:
+        ov["generations"] = args.generations
+    if getattr(args, "seed", None) is not None:
+        ov["seed"] = args.seed
+    backend = getattr(args, "backend", None)
+    if backend == "local":
+        ov["backend"] = {"name": "local"}
+        if args.threads is not None:
+            ov["backend"]["threads"] = args.threads
+    elif backend == "dask":
+        ov["backend"] = {"name": "dask"}
+        if args.scheduler:
+            ov["backend"]["scheduler"] = args.scheduler
+        if args.workers is not None:
+            ov["backend"]["workers"] = args.workers
+        if args.threads is not None:
+            ov["backend"]["threads_per_worker"] = args.threads
+    elif backend is None and getattr(args, "threads", None) is not None:
+        ov["backend.threads"] = args.threads
+    if getattr(args, "out", None) and getattr(args, "cmd", "") in ("run",):
+        ov["output"] = str(args.out)
+    return ov
+
+
+def _load(path, overrides):
+    from neuroevo.config import load_experiment
+    return load_experiment(path, overrides or None)
+
+
+# ---------------------------------------------------------------------------
+# subcommands
+# ---------------------------------------------------------------------------
+def cmd_run(args) -> int:
+    from neuroevo.run import start_run
+    cfg = _load(args.experiment, _overrides(args))
+    res = start_run(cfg, cfg.run_dir, progress=args.progress)
+    _summary(res)
+    return 0
+
+
+def _summary(res) -> None:
+    evo = res.evo
+    first = evo.records[0]["best_fitness"] if evo.records else float("nan")
+    print(f"{res.run_dir}: generation {evo.generation}, best fitness {evo.best_fitness:.6g} "
+          f"(generation 0: {first:.6g}), evaluations {evo.evaluations}")
+
+
+def cmd_resume(args) -> int:
+    from neuroevo.run import resume_run
+    res = resume_run(args.run_dir, generations=args.generations, force=args.force,
+                     progress=args.progress)
+    _summary(res)
+    return 0
+
+
+def cmd_replay(args) -> int:
+    try:
+        from neuroevo.replay import replay_run
+    except ImportError as exc:
+        raise RuntimeError(f"replay is not available: {exc}") from exc
+    run_dir = pathlib.Path(args.run_dir)
+    if not run_dir.is_dir():
+        raise UserError(f"{run_dir}: no such run folder")
+    result = replay_run(str(run_dir), generation=args.generation, out=args.out,
+                        plots_dir=args.plots)
+    if result is not None:
+        desc = getattr(result, "summary", None)
+        print(desc() if callable(desc) else f"replay: {getattr(result, 'path', result)}")
+    return 0
+
+
+def cmd_validate(args) -> int:
+    from neuroevo.config import resolved_dict
+    cfg = _load(args.experiment, _overrides(args))
+    if args.print:
+        sys.stdout.write(yaml.safe_dump(resolved_dict(cfg), sort_keys=False))
+    else:
+        print(f"ok: {args.experiment}: {cfg.algorithm.name}, population {cfg.population}, "
+              f"generations {cfg.generations}, task {cfg.task.name}, encoding {cfg.encoding.name}")
+    return 0
+
+
+def cmd_inspect(args) -> int:
+    from neuroevo.run import inspect_run
+    info = inspect_run(args.run_dir)
+    if args.json:
+        print(json.dumps(info, sort_keys=True))
+    else:
+        for k, v in info.items():
+            if isinstance(v, dict):
+                v = ", ".join(f"{kk}={vv:.6g}" if isinstance(vv, float) else f"{kk}={vv}"
+                              for kk, vv in v.items())
+            print(f"{k:24s} {v}")
+    return 0
+
+
+def cmd_schema(args) -> int:
+    from neuroevo.config import experiment_json_schema
+    text = json.dumps(experiment_json_schema(), indent=2) + "\n"
+    if args.out:
+        try:
+            pathlib.Path(args.out).write_text(text, encoding="utf-8")
+        except OSError as exc:
+            raise UserError(f"{args.out}: cannot write ({exc.strerror})") from None
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def cmd_bench(args) -> int:
+    from neuroevo.bench import main as bench_main
+    return bench_main(quick=args.quick, skip_cold=args.skip_cold)
+
+
+def _find_demo() -> Optional[pathlib.Path]:
+    for base in (pathlib.Path.cwd(), pathlib.Path(__file__).resolve().parents[1]):
+        p = base / "experiments" / "demo.yaml"
+        if p.is_file():
+            return p
+    return None
+
+
+def cmd_demo(args) -> int:
+    from neuroevo import checkpoint as ck
+    from neuroevo.config import ExperimentConfig, apply_overrides, resolved_dict, validate_dict
+    from neuroevo.run import resume_run, start_run
+    path = _find_demo()
+    ov = {"output": str(args.out)}
+    if args.generations is not None:
+        ov["generations"] = args.generations
+    if path is not None:
+        print(f"demo: {path}", file=sys.stderr)
+        cfg = _load(path, ov)
+    else:
+        print("demo: experiments/demo.yaml not found; using the embedded defaults",
+              file=sys.stderr)
+        cfg = validate_dict(apply_overrides(resolved_dict(ExperimentConfig(name="demo")), ov),
+                            "<embedded defaults>")
+    run_dir = pathlib.Path(cfg.run_dir)
+    if ck.list_checkpoints(run_dir):
+        print(f"demo: {run_dir} holds a run; continuing it", file=sys.stderr)
+        res = resume_run(run_dir, generations=cfg.generations, progress=args.progress)
+    else:
+        res = start_run(cfg, run_dir, progress=args.progress)
+    _summary(res)
+    rargs = argparse.Namespace(run_dir=str(run_dir), generation=None, out=None,
+                               plots=str(run_dir / "plots"))
+    return cmd_replay(rargs)
+
+
+# ---------------------------------------------------------------------------
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="neuroevo", description="Evolve pulse-coded (spiking) controllers for a "
+                "single-joint limb driven by two motor-unit muscles.")
+    sub = p.add_subparsers(dest="cmd", metavar="SUBCOMMAND", parser_class=_Parser)
+    sub.required = True
+
+    def progress_flags(sp):
+        g = sp.add_mutually_exclusive_group()
+        g.add_argument("--progress", dest="progress", action="store_const", const=True,
+                       default=None, help="always show the progress bar")
+        g.add_argument("--no-progress", dest="progress", action="store_const", const=False,
+                       help="never show it (default: only when stderr is a terminal)")
+
+    def set_flag(sp):
+        sp.add_argument("--set", action="append", metavar="KEY=VALUE",
+                        help="override a key of the experiment (dotted path, YAML value), "
+                             "e.g. --set population=8 --set task.duration_s=0.5; repeatable")
+
+    r = sub.add_parser("run", help="start a run of an experiment")
+    r.add_argument("experiment", metavar="EXPERIMENT.yaml")
+    r.add_argument("--out", metavar="RUN_DIR", help="run folder (default: the experiment's "
+                   "output key, else runs/<name>)")
+    r.add_argument("--generations", type=int, metavar="N", help="generations to run")
+    r.add_argument("--seed", type=int, metavar="S", help="master seed")
+    r.add_argument("--backend", choices=("local", "dask"), help="evaluation backend")
+    r.add_argument("--threads", type=int, metavar="T", help="numba threads (local) or threads "
+                   "per worker (dask)")
+    r.add_argument("--scheduler", metavar="ADDR", help="dask scheduler, tcp://HOST:PORT")
+    r.add_argument("--workers", type=int, metavar="W", help="dask LocalCluster workers")
+    set_flag(r)
+    progress_flags(r)
+    r.set_defaults(func=cmd_run)
+
+    s = sub.add_parser("resume", help="continue a run from its newest valid checkpoint")
+    s.add_argument("run_dir", metavar="RUN_DIR")
+    s.add_argument("--generations", type=int, metavar="N", help="total generations to reach "
+                   "(default: the run's own)")
+    s.add_argument("--force", action="store_true", help="resume even if the config or the "
+                   "code version changed")
+    progress_flags(s)
+    s.set_defaults(func=cmd_resume)
+
+    rp = sub.add_parser("replay", help="re-simulate a run's best genome into replay.mcap and plots")
+    rp.add_argument("run_dir", metavar="RUN_DIR")
+    rp.add_argument("--generation", type=int, metavar="G", help="replay generation G's best "
+                    "(default: the run's best)")
+    rp.add_argument("--out", metavar="FILE", help="MCAP file (default RUN_DIR/replay.mcap)")
+    rp.add_argument("--plots", metavar="DIR", help="also write PNG plots into DIR")
+    rp.set_defaults(func=cmd_replay)
+
+    v = sub.add_parser("validate", help="check an experiment file")
+    v.add_argument("experiment", metavar="EXPERIMENT.yaml")
+    v.add_argument("--print", action="store_true", help="print the resolved experiment (YAML)")
+    set_flag(v)
+    v.set_defaults(func=cmd_validate)
+
+    i = sub.add_parser("inspect", help="summarise a run folder")
+    i.add_argument("run_dir", metavar="RUN_DIR")
+    i.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    i.set_defaults(func=cmd_inspect)
+
+    sc = sub.add_parser("schema", help="print the experiment JSON Schema (for editors)")
+    sc.add_argument("--out", metavar="FILE", help="write it to FILE instead of stdout")
+    sc.set_defaults(func=cmd_schema)
+
+    b = sub.add_parser("bench", help="time to first generation (cold/warm numba cache), "
+                       "seconds per generation, share outside the kernel")
+    b.add_argument("--quick", action="store_true", help="fewer generations (a smoke run)")
+    b.add_argument("--skip-cold", action="store_true", help="skip the cold-cache subprocess")
+    b.set_defaults(func=cmd_bench)
+
+    d = sub.add_parser("demo", help="run experiments/demo.yaml into runs/demo, then replay it")
+    d.add_argument("--out", metavar="RUN_DIR", default="runs/demo")
+    d.add_argument("--generations", type=int, metavar="N")
+    progress_flags(d)
+    d.set_defaults(func=cmd_demo)
+    return p
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Entry point of the ``neuroevo`` console script; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except UserError as exc:
+        msg = " ".join(str(exc).split("\n")).strip()
+        print(f"error: {msg}", file=sys.stderr, flush=True)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # pragma: no cover - e.g. `neuroevo schema | head`
+        return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
