@@ -176,3 +176,181 @@ def write_replay_mcap(path: str | os.PathLike, traces: Sequence[Mapping[str, Any
         os.fsync(fh.fileno())
     os.replace(tmp, path)
     return counts
+
+
+# ---------------------------------------------------------------------------
+# Replaying a run folder
+# ---------------------------------------------------------------------------
+@dataclass
+class ReplayResult:
+    """What ``replay_run`` did.
+
+    ``path``: the replay MCAP; ``generation``: the generation whose best was
+    replayed; ``index``: its index in that generation's population (the global
+    individual index its random streams are keyed by); ``fitness``: replayed
+    fitness (float, or list for multi-objective runs), computed by
+    ``neuroevo.fitness.score_metrics`` from the replayed metrics exactly as the
+    generation loop does; ``logged_fitness``: the run log's; ``matches``: the two
+    are equal bit for bit; ``genes_sha256``; ``n_episodes``, ``n_steps`` (per
+    episode); ``counts``: messages per topic; ``plots``: PNGs written."""
+
+    path: Path
+    generation: int
+    index: int
+    fitness: Any
+    logged_fitness: Any
+    matches: bool
+    genes_sha256: str
+    n_episodes: int
+    n_steps: int
+    counts: dict = field(default_factory=dict)
+    plots: list = field(default_factory=list)
+
+
+def default_traced_evaluator(spec, genes: np.ndarray, generation: int, index_offset: int):
+    """``(metrics, trace)`` of ``genes`` ``(1, n_genes)`` by ``neuroevo.evaluate`` with
+    the trace of individual 0 requested; the same encoding/task/plant objects as the
+    generation loop's backend (``backends.built_objects``)."""
+    from neuroevo.backends import built_objects
+    from neuroevo.evaluate import evaluate
+
+    encoding, task, plant_params = built_objects(spec)
+    m = evaluate(genes, encoding, task, plant_params, spec.seed, generation,
+                 index_offset=index_offset, trace_individuals=[0])
+    return m, getattr(m, "trace", None)
+
+
+def _individual_trace(trace: Any) -> Any:
+    """The trace of the one traced individual, whatever container holds it."""
+    if isinstance(trace, Mapping) and "theta" not in trace:
+        if 0 in trace:
+            return trace[0]
+        if len(trace) == 1:
+            return next(iter(trace.values()))
+    if isinstance(trace, (list, tuple)):
+        return trace[0]
+    return trace
+
+
+def _select_record(run_dir: Path, records: list[dict], generation: int | None) -> dict:
+    from neuroevo.errors import UserError
+
+    if not records:
+        raise UserError(f"{run_dir}: the run log has no finished generation to replay")
+    if generation is not None:
+        for r in records:
+            if r["generation"] == generation:
+                return r
+        raise UserError(f"--generation: {generation} is not in the run log of {run_dir} "
+                        f"(it holds generations {records[0]['generation']}..{records[-1]['generation']})")
+    # the run's best: the hall of fame's best genome of the newest checkpoint, as first logged
+    try:
+        from neuroevo import checkpoint as ck
+        meta, _arrays, _p = ck.load_latest(run_dir, warn=lambda _m: None)
+        sha = meta.get("best_sha256")
+        for r in records:
+            if r["best"].get("genes_sha256") == sha:
+                return r
+    except Exception:  # noqa: BLE001 - no usable checkpoint: fall back to the run log
+        pass
+    scalar = [r for r in records if np.ndim(r["best"].get("score", r["best"]["fitness"])) == 0]
+    if len(scalar) == len(records):
+        return min(records, key=lambda r: (r["best"].get("score", r["best"]["fitness"]), r["generation"]))
+    return records[-1]
+
+
+def _same_bits(a: Any, b: Any) -> bool:
+    a_arr = np.asarray(a, dtype=np.float64)
+    b_arr = np.asarray(b, dtype=np.float64)
+    return a_arr.shape == b_arr.shape and a_arr.tobytes() == b_arr.tobytes()
+
+
+def replay_run(run_dir: str | os.PathLike, generation: int | None = None,
+               out: str | os.PathLike | None = None, plots_dir: str | os.PathLike | None = None,
+               *, traced_evaluator=None) -> ReplayResult:
+    """Re-simulate a run's best genome and write its replay log (and plots).
+
+    ``generation`` None replays the run's best genome (the newest checkpoint's
+    hall-of-fame best, at the generation where the run log first records it as
+    that generation's best; without a checkpoint, the logged best with the lowest
+    cost); an int replays the best of that generation. The genome is evaluated on
+    the episodes of that generation (``task.make_episodes(seed, generation)``, the
+    same as during the run) with the global individual index it had then, so the
+    replayed fitness equals the logged one bit for bit (``ReplayResult.matches``).
+
+    ``out``: the MCAP file (default ``RUN_DIR/replay.mcap``); ``plots_dir``: if
+    given, ``neuroevo.plots.make_plots`` of the first episode and the run log.
+    ``traced_evaluator(spec, genes (1, n), generation, index_offset) -> (metrics,
+    trace)`` replaces ``neuroevo.evaluate`` (tests). Bad input (not a run folder,
+    no run log, unknown generation) raises ``UserError``.
+    """
+    from neuroevo.backends import spec_from_config
+    from neuroevo.episode_trace import episode_trace
+    from neuroevo.errors import UserError
+    from neuroevo.fitness import score_metrics
+    from neuroevo.run import load_run_config
+    from neuroevo.runlog import genes_sha256, read_generations, runlog_path
+
+    run_dir = Path(run_dir)
+    cfg = load_run_config(run_dir)
+    log_path = runlog_path(run_dir)
+    if not log_path.is_file():
+        raise UserError(f"{run_dir}: no run log ({log_path.name}) to replay from")
+    try:
+        records = read_generations(log_path)
+    except ValueError as exc:
+        raise UserError(f"{log_path}: unreadable run log ({exc})") from None
+    rec = _select_record(run_dir, records, generation)
+    best = rec["best"]
+    gen = int(rec["generation"])
+    index = int(best.get("index", 0))
+    genes = np.asarray(best["genes"], dtype=np.float64)[None, :]
+    sha = genes_sha256(genes[0])
+    if sha != best["genes_sha256"]:
+        raise UserError(f"{log_path}: generation {gen}: the logged genes do not match their sha256")
+
+    spec = spec_from_config(cfg)
+    evaluate_fn = traced_evaluator or default_traced_evaluator
+    metrics, trace = evaluate_fn(spec, genes, gen, index)
+    if trace is None:
+        raise RuntimeError("the evaluator returned no trace for the replayed individual")
+    scores = score_metrics(metrics, cfg.fitness, 1)
+    replayed = float(scores.score[0]) if cfg.fitness.mode == "weighted" else scores.fit[0].tolist()
+    logged = best["fitness"]
+    matches = _same_bits(replayed, logged)
+
+    from neuroevo.tasks import make_task
+    from plant import PlantParams
+    task = make_task(dict(spec.task))
+    plant_params = PlantParams.from_dict(dict(spec.plant))
+    episodes = task.make_episodes(spec.seed, gen, float(plant_params.dt_s))
+    if episodes.plant_overrides:
+        plant_params = type(plant_params).from_dict({**plant_params.to_dict(),
+                                                     **episodes.plant_overrides})
+    ind = _individual_trace(trace)
+    traces = [episode_trace(ind, e, params=plant_params, dt_s=episodes.dt,
+                            target=None if _has(ind, "target") else episodes.target[e])
+              for e in range(episodes.n_episodes)]
+    out_path = Path(out) if out is not None else run_dir / REPLAY_FILENAME
+    meta = {"run_dir": str(run_dir), "generation": gen, "index": index,
+            "fitness": repr(replayed), "logged_fitness": repr(logged), "matches": matches,
+            "genes_sha256": sha, "seed": spec.seed, "task": task.name,
+            "episodes": episodes.n_episodes, "dt_s": repr(episodes.dt)}
+    try:
+        counts = write_replay_mcap(out_path, traces, fx.LimbGeometry.from_params(plant_params), meta)
+    except OSError as exc:
+        raise UserError(f"{out_path}: cannot write the replay log ({exc.strerror})") from None
+    plots: list = []
+    if plots_dir is not None:
+        from neuroevo.plots import make_plots
+        plots = make_plots(traces[0], records, plots_dir)
+    return ReplayResult(path=out_path, generation=gen, index=index, fitness=replayed,
+                        logged_fitness=logged, matches=matches, genes_sha256=sha,
+                        n_episodes=episodes.n_episodes, n_steps=episodes.n_steps,
+                        counts=counts, plots=plots)
+
+
+def _has(src: Any, key: str) -> bool:
+    if isinstance(src, Mapping):
+        return src.get(key) is not None
+    return getattr(src, key, None) is not None

@@ -147,3 +147,149 @@ def test_standard_reader_opens_replay(replay):
         s = r.get_summary()
         assert {ch.topic for ch in s.channels.values()} == set(STEP_TOPICS)
         assert s.statistics.message_count == sum(replay[2].values())
+
+
+# ----------------------------------------------------------------------------------------
+# replay_run on a real run folder made by the generation loop (neuroevo.run.start_run) with a
+# stand-in controller: genes are per-unit firing rates, the plant is the real plant.simulate,
+# metrics are computed from the trajectory, plus noise keyed by the global individual index.
+# ----------------------------------------------------------------------------------------
+from typing import NamedTuple  # noqa: E402
+
+
+class _Metrics(NamedTuple):
+    error_rms: np.ndarray
+    overshoot: np.ndarray
+    desens: np.ndarray
+    effort: np.ndarray
+    pain: np.ndarray
+    contact: np.ndarray
+    diverged: np.ndarray
+
+    def as_dict(self):
+        return self._asdict()
+
+
+class _RateEncoding:
+    """One gene per motor unit: its pulse rate [pulses per plant step] in [0, 1]."""
+    name = "rates"
+
+    def __init__(self, n_mu):
+        self.n_genes = n_mu
+        self.lower = np.zeros(n_mu)
+        self.upper = np.ones(n_mu)
+
+    def to_dict(self):
+        return {"n_mu": self.n_genes}
+
+    def random_genomes(self, rng, n):
+        return rng.uniform(self.lower, self.upper, size=(n, self.lower.size))
+
+
+def _simulate(spec, genes, generation, index_offset):
+    from neuroevo.tasks import make_task
+    from plant import PlantParams, simulate_batch
+    task = make_task(dict(spec.task))
+    p = PlantParams.from_dict(dict(spec.plant))
+    ep = task.make_episodes(spec.seed, generation, p.dt_s)
+    n_pop, n_ep, n = genes.shape[0], ep.n_episodes, ep.n_steps
+    k = np.arange(n + 1)[:, None]
+    pulses = np.empty((n_pop, n_ep, n, p.n_mu), bool)
+    for i in range(n_pop):
+        fired = np.diff(np.floor(k * genes[i][None, :]), axis=0) > 0  # deterministic rate code
+        pulses[i] = fired[None]
+    tr = simulate_batch(p, pulses.reshape(n_pop * n_ep, n, p.n_mu),
+                        np.tile(ep.theta0, n_pop), np.tile(ep.omega0, n_pop), None)
+    theta = tr.theta.reshape(n_pop, n_ep, n)
+    err = np.sqrt(np.mean((theta - ep.target[None]) ** 2, axis=2))
+    for i in range(n_pop):
+        for e in range(n_ep):
+            rng = np.random.default_rng(np.random.SeedSequence(
+                [spec.seed, generation, index_offset + i, e]))
+            err[i, e] += 1e-3 * rng.random()
+    c0 = tr.c0.reshape(n_pop, n_ep, n, p.n_mu)
+    desens = np.mean(1.0 - c0 / c0[:, :, :1, :], axis=(2, 3))
+    effort = pulses.mean(axis=(2, 3))
+    pain = tr.sensory.reshape(n_pop, n_ep, n, -1)[..., 10:12].mean(axis=(2, 3)) / 200.0
+    zero = np.zeros((n_pop, n_ep))
+    m = _Metrics(err, zero.copy(), desens, effort, pain, zero.copy(),
+                 ~np.isfinite(theta).all(axis=2))
+    return m, tr, pulses
+
+
+def _plant_evaluator(spec, genes, generation, index_offset, threads):
+    return _simulate(spec, genes, generation, index_offset)[0]
+
+
+def _plant_traced(spec, genes, generation, index_offset):
+    m, tr, pulses = _simulate(spec, genes, generation, index_offset)
+    # one individual: the trajectory's batch axis is the episode axis
+    trace = {k: getattr(tr, k) for k in ("time", "theta", "omega", "length", "velocity", "force",
+                                         "c0", "q_c", "t_sec", "sensory", "contact_force")}
+    trace["pulses"] = pulses[0]
+    return m, trace
+
+
+@pytest.fixture(scope="module")
+def standin_run(tmp_path_factory):
+    from neuroevo.config import validate_dict
+    from neuroevo.run import start_run
+    from plant import PlantParams
+    run_dir = tmp_path_factory.mktemp("run") / "r"
+    cfg = validate_dict({"name": "replaytest", "seed": 11, "population": 6, "generations": 3,
+                         "task": {"name": "hold", "episodes": 2, "duration_s": 0.4,
+                                  "settle_s": 0.1, "theta0_jitter_deg": 10.0,
+                                  "resample_each_generation": True},
+                         "checkpoint": {"interval": 1}})
+    start_run(cfg, run_dir, progress=False, encoding=_RateEncoding(PlantParams().n_mu),
+              evaluator=_plant_evaluator)
+    return run_dir
+
+
+def test_replay_run_reproduces_logged_fitness_bit_for_bit(standin_run, tmp_path):
+    from neuroevo.replay import replay_run
+    from neuroevo.runlog import read_generations
+    recs = read_generations(standin_run)
+    assert [r["generation"] for r in recs] == [0, 1, 2]
+    for g in (0, 2):
+        res = replay_run(standin_run, generation=g, out=tmp_path / f"g{g}.mcap",
+                         traced_evaluator=_plant_traced)
+        assert res.generation == g and res.index == recs[g]["best"]["index"]
+        assert res.matches and res.fitness == recs[g]["best"]["fitness"]
+        assert res.n_episodes == 2 and res.n_steps == 40
+        c = read_json_mcap(res.path)
+        for t in STEP_TOPICS:
+            assert len(c.by_topic(t)) == 2 * 40
+        # the replayed theta is the plant's, and the target is the episode's
+        j0 = c.by_topic(TOPIC_JOINT)[0].data
+        assert j0["target_deg"] == pytest.approx(90.0)
+    # negative control: another global index gives other noise, so another fitness
+    from neuroevo.backends import spec_from_config
+    from neuroevo.fitness import score_metrics
+    from neuroevo.run import load_run_config
+    cfg = load_run_config(standin_run)
+    best = recs[2]["best"]
+    m, _t = _plant_traced(spec_from_config(cfg), np.array([best["genes"]]), 2, best["index"] + 1)
+    assert float(score_metrics(m, cfg.fitness, 1).score[0]) != best["fitness"]
+
+
+def test_replay_run_default_is_the_runs_best_and_writes_plots(standin_run, tmp_path):
+    from neuroevo import checkpoint as ck
+    from neuroevo.replay import replay_run
+    res = replay_run(standin_run, plots_dir=tmp_path / "plots", traced_evaluator=_plant_traced)
+    meta, _a, _p = ck.load_latest(standin_run)
+    assert res.genes_sha256 == meta["best_sha256"]
+    assert res.matches
+    assert res.path == standin_run / "replay.mcap" and res.path.stat().st_size > 0
+    assert len(res.plots) == 6 and all(p.stat().st_size > 5000 for p in res.plots)
+    md = dict(read_json_mcap(res.path).metadata)["replay"]
+    assert md["matches"] == "True" and md["generation"] == str(res.generation)
+
+
+def test_replay_run_user_errors(standin_run, tmp_path):
+    from neuroevo.errors import UserError
+    from neuroevo.replay import replay_run
+    with pytest.raises(UserError, match="--generation: 9 is not in the run log"):
+        replay_run(standin_run, generation=9, traced_evaluator=_plant_traced)
+    with pytest.raises(UserError, match="not a run folder|no such run folder"):
+        replay_run(tmp_path / "nothing", traced_evaluator=_plant_traced)
