@@ -21,3 +21,7 @@ from genomes.encoders import (  # noqa: F401
 from genomes.encodings import (  # noqa: F401
     ENCODINGS, DirectEncoding, DirectEncodingParams, encoding_from_dict, make_encoding,
 )
+from genomes.io import (  # noqa: F401
+    GenomeFileError, GenomeRecord, PopulationRecord, load_genome, load_population,
+    save_genome, save_population,
+)

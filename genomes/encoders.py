@@ -39,7 +39,7 @@ __all__ = [
 ENCODER_NOISE_STREAM = 0x656E63  # "enc"
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def encoder_step(phase, inc):
     """One sub-step of one encoder: returns ``(phase, fired)``.
 
@@ -57,7 +57,7 @@ def encoder_step(phase, inc):
     return p, fired
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def command_rates(target, centers, width, rate_max, rate_base, out):
     """Fill ``out`` ``(n_cmd,)`` with the command neurons' rates [Hz].
 
@@ -77,7 +77,7 @@ def command_rates_np(target, centers, width, rate_max, rate_base):
     return rate_base + rate_max * np.exp(-0.5 * z * z)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def encoder_increments(sens, cmd, dt_n, noise, inc):
     """Fill ``inc`` ``(n_sens + n_cmd,)`` with per-sub-step phase increments.
 

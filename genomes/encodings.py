@@ -69,7 +69,7 @@ class DirectEncodingParams(BaseModel):
     t_ref_ms: float = Field(2.0, ge=0.0, description="absolute refractory period [ms]")
     theta_mv: float = Field(20.0, gt=0.0, description="threshold above rest [mV]")
     v_reset_mv: float = Field(0.0, description="reset potential [mV]")
-    w_max_mv: float = Field(20.0, gt=0.0, description="largest weight magnitude [mV jump of R*I]")
+    w_max_mv: float = Field(50.0, gt=0.0, description="largest weight magnitude [mV jump of R*I]")
     bias_min_mv: float = Field(-10.0, description="bias drive lower bound [mV]")
     bias_max_mv: float = Field(30.0, description="bias drive upper bound [mV]")
     tau_m_min_ms: float = Field(5.0, gt=0.0, description="membrane time constant lower bound [ms]")

@@ -221,7 +221,7 @@ def alloc_state(net: NetworkArrays, n_batch: int) -> NetworkState:
     )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def network_reset(phase, v, i_e, i_i, refr, ring_e, ring_i, spk, v_reset):
     """Reset one individual's state rows to rest (episode start), in place.
 
@@ -237,7 +237,7 @@ def network_reset(phase, v, i_e, i_i, refr, ring_e, ring_i, spk, v_reset):
     spk[:] = 0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def network_substep(t, inc, phase, v, i_e, i_i, refr, ring_e, ring_i, spk,
                     w, delay, decay_m, bias_term, prop_e, prop_i, theta,
                     decay_e, decay_i, v_reset, n_ref):
@@ -295,7 +295,7 @@ def network_substep(t, inc, phase, v, i_e, i_i, refr, ring_e, ring_i, spk,
     return count
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def or_motor_pulses(spk, mn0, pulses):
     """OR this sub-step's motoneuron spikes ``spk[mn0:mn0 + n_mu]`` into ``pulses`` ``(n_mu,)`` uint8.
 
@@ -321,7 +321,7 @@ class NetworkRun(NamedTuple):
     spikes: np.ndarray | None
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _run_one(k, rates, noise, has_noise, record, substeps, dt_n,
              w, delay, decay_m, bias_term, prop_e, prop_i, theta,
              decay_e, decay_i, v_reset, n_ref, n_sens, mn0,
@@ -363,7 +363,7 @@ def _run_one(k, rates, noise, has_noise, record, substeps, dt_n,
             t += 1
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, error_model="numpy", parallel=True)
 def _run_kernel_par(rates, noise, has_noise, record, substeps, dt_n,
                     w, delay, decay_m, bias_term, prop_e, prop_i, theta,
                     decay_e, decay_i, v_reset, n_ref, n_sens, mn0,
@@ -377,7 +377,7 @@ def _run_kernel_par(rates, noise, has_noise, record, substeps, dt_n,
                  counts, pulses, raster)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _run_kernel_ser(rates, noise, has_noise, record, substeps, dt_n,
                     w, delay, decay_m, bias_term, prop_e, prop_i, theta,
                     decay_e, decay_i, v_reset, n_ref, n_sens, mn0,

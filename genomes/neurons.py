@@ -73,7 +73,7 @@ def analytic_isi(drive_mv: float, theta_mv: float, tau_m_s: float, t_ref_s: floa
     return t_ref_s + tau_m_s * float(np.log(drive_mv / (drive_mv - theta_mv)))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def lif_step(v, ie, ii, refr, decay_m, bias_term, prop_e, prop_i, theta,
              decay_e, decay_i, v_reset, n_ref):
     """One exact sub-step of one LIF neuron (scalars in, scalars out).
