@@ -25,7 +25,8 @@ the next batch to evaluate (:meth:`propose`) and takes their scores back
   clipped samples.  The strategy's whole state (arrays and scalars) is
   checkpointed.
 - ``nsga2``: parents by ``tools.selTournamentDCD`` on crowding distance,
-  offspring by varAnd, survivors ``tools.selNSGA2(parents + offspring, mu)``.
+  offspring by varAnd, survivors ``tools.selNSGA2(parents + offspring, mu, nd="log")``
+  (the O(M N log N) non-dominated sort of Fortin et al.).
 
 Random streams: numpy Generators keyed by ``SeedSequence([seed, STREAM, ...])``
 (stateless: nothing to save); DEAP's draws come from the loop's Python random
@@ -244,7 +245,7 @@ class NSGA2(_Base):
         if g == 0:
             return self._initial()
         inds = self._inds(self.genes, self.fit)
-        for front in tools.sortNondominated(inds, len(inds)):
+        for front in tools.sortLogNondominated(inds, len(inds)):
             tools.emo.assignCrowdingDist(front)
         parents = [clone(x) for x in tools.selTournamentDCD(inds, len(inds))]
         off = self.var.var_and(parents, self.alg.cxpb, self.alg.mutpb)
@@ -253,14 +254,14 @@ class NSGA2(_Base):
     def accept(self, g, genes, scores):
         if g == 0:
             inds = self._inds(genes, scores.fit)
-            chosen = tools.selNSGA2(inds, self.n)
+            chosen = tools.selNSGA2(inds, self.n, nd="log")
             idx = np.array([ind.fitness.idx for ind in chosen], dtype=np.int64)
             self._set_pop(genes, scores, idx)
             return
         all_genes = np.vstack([self.genes, genes])
         merged = _concat_scores(self, scores)
         inds = self._inds(all_genes, merged.fit)
-        chosen = tools.selNSGA2(inds, self.n)
+        chosen = tools.selNSGA2(inds, self.n, nd="log")
         idx = np.array([ind.fitness.idx for ind in chosen], dtype=np.int64)
         self._set_pop(all_genes, merged, idx)
 

@@ -593,13 +593,19 @@ def apply_overrides(data: dict, overrides: dict) -> dict:
     if not isinstance(data, dict):
         raise UserError("(top level): expected a mapping of keys")
     out = json.loads(json.dumps(data))
+    defaults = None
     for key, value in overrides.items():
         parts = key.split(".")
         cur = out
-        for part in parts[:-1]:
+        for depth, part in enumerate(parts[:-1]):
             nxt = cur.get(part)
             if not isinstance(nxt, dict):
                 nxt = {}
+                if depth == 0:   # a section the file leaves out: start from its defaults
+                    if defaults is None:
+                        defaults = resolved_dict(ExperimentConfig())
+                    sec = defaults.get(part)
+                    nxt = json.loads(json.dumps(sec)) if isinstance(sec, dict) else {}
                 cur[part] = nxt
             cur = nxt
         cur[parts[-1]] = value

@@ -1,0 +1,144 @@
+"""``neuroevo bench``: start-up and per-generation cost of the workbench.
+
+For ``experiments/demo.yaml`` as written and for the same experiment at a
+population of 1000, each in a fresh subprocess (so the numba cache is what
+is measured, not this process's compiled code):
+
+- ``cold``: ``NUMBA_CACHE_DIR`` points to a new empty folder: time from
+  process spawn to the end of generation 0 (interpreter start, imports,
+  compilation of every kernel, the generation itself);
+- ``warm``: the same again with that folder now filled: time to first
+  generation from a warm cache;
+- seconds per generation (mean over the generations after the first of the
+  warm run) and the share of each generation spent outside the kernel
+  evaluation: DEAP selection and variation, scoring, statistics, the MCAP run
+  log and the checkpoint, over the generation's wall time.
+
+A run folder in a temporary directory is used (checkpoint every generation,
+as the default config does).  The last line printed is one JSON object.
+Targets (issue 4): <= 5 % outside the kernel at population 1000; warm start < 5 s.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pathlib
+import subprocess
+import sys
+import tempfile
+import time
+
+__all__ = ["main"]
+
+BIG_POP = 1000
+
+
+def _demo_path() -> pathlib.Path | None:
+    for base in (pathlib.Path.cwd(), pathlib.Path(__file__).resolve().parents[1]):
+        p = base / "experiments" / "demo.yaml"
+        if p.is_file():
+            return p
+    return None
+
+
+def _child(spec: dict) -> None:
+    """Run in the subprocess: one short run, timings as JSON on stdout."""
+    from neuroevo.config import load_experiment, apply_overrides, resolved_dict, validate_dict
+    from neuroevo.config import ExperimentConfig
+    from neuroevo.run import start_run
+    ov = dict(spec["overrides"])
+    if spec["experiment"]:
+        cfg = load_experiment(spec["experiment"], ov)
+    else:
+        cfg = validate_dict(apply_overrides(resolved_dict(ExperimentConfig(name="demo")), ov))
+    first = {}
+
+    def on_gen(res, timing):
+        if "t" not in first:
+            first["t"] = time.time() - spec["t_spawn"]
+
+    res = start_run(cfg, spec["run_dir"], progress=False, on_generation=on_gen)
+    out = {"first_generation_s": first["t"], "timings": res.timings,
+           "population": cfg.population, "generations": cfg.generations,
+           "n_episodes": getattr(cfg.task, "episodes", None),
+           "duration_s": getattr(cfg.task, "duration_s", None)}
+    print("BENCH " + json.dumps(out), flush=True)
+
+
+def _spawn(experiment, overrides, cache_dir, run_dir) -> dict:
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache_dir))
+    spec = {"experiment": str(experiment) if experiment else None, "overrides": overrides,
+            "run_dir": str(run_dir), "t_spawn": time.time()}
+    proc = subprocess.run([sys.executable, "-m", "neuroevo.bench", "--child", json.dumps(spec)],
+                          env=env, capture_output=True, text=True)
+    if proc.returncode != 0:
+        sys.stderr.write(proc.stderr)
+        raise RuntimeError(f"bench child failed (exit {proc.returncode})")
+    for line in proc.stdout.splitlines():
+        if line.startswith("BENCH "):
+            return json.loads(line[6:])
+    raise RuntimeError("bench child printed no result")
+
+
+def _summarise(r: dict) -> dict:
+    ts = r["timings"][1:] or r["timings"]
+    tot = [sum(v for k, v in t.items() if k != "gen") for t in ts]
+    outside = [t["vary_s"] + t["select_s"] + t["log_s"] + t["ckpt_s"] for t in ts]
+    s_gen = sum(tot) / len(tot)
+    return {"s_per_generation": s_gen,
+            "kernel_s_per_generation": sum(t["eval_s"] for t in ts) / len(ts),
+            "outside_kernel_share": sum(outside) / sum(tot) if sum(tot) > 0 else 0.0,
+            "outside_breakdown_s": {k: sum(t[k] for t in ts) / len(ts)
+                                    for k in ("vary_s", "select_s", "log_s", "ckpt_s")}}
+
+
+def main(quick: bool = False, skip_cold: bool = False) -> int:
+    """Run the benchmark; prints a table and, last, one JSON line. Returns 0."""
+    demo = _demo_path()
+    gens = 2 if quick else 4
+    cases = [("demo", {"generations": gens}), (f"pop{BIG_POP}",
+                                               {"generations": 2 if quick else 3,
+                                                "population": BIG_POP})]
+    result = {"experiment": str(demo) if demo else "<embedded defaults>",
+              "python": sys.version.split()[0]}
+    with tempfile.TemporaryDirectory(prefix="neuroevo-bench-") as tmp:
+        tmp = pathlib.Path(tmp)
+        for name, ov in cases:
+            cache = tmp / f"cache-{name}"
+            cache.mkdir()
+            row = {}
+            if not skip_cold:
+                cold = _spawn(demo, {**ov, "generations": 1}, cache, tmp / f"{name}-cold")
+                row["cold_first_generation_s"] = cold["first_generation_s"]
+            warm = _spawn(demo, ov, cache, tmp / f"{name}-warm")
+            row["warm_first_generation_s"] = warm["first_generation_s"]
+            row.update(_summarise(warm))
+            row.update(population=warm["population"], episodes=warm["n_episodes"],
+                       duration_s=warm["duration_s"], generations_timed=len(warm["timings"]) - 1)
+            result[name] = row
+            print(f"{name:8s} pop {row['population']:5d}  "
+                  + (f"cold first gen {row['cold_first_generation_s']:7.2f} s  "
+                     if "cold_first_generation_s" in row else "")
+                  + f"warm first gen {row['warm_first_generation_s']:6.2f} s  "
+                  f"{row['s_per_generation']:7.3f} s/gen  "
+                  f"outside kernel {100 * row['outside_kernel_share']:5.2f} %", flush=True)
+    big = result[f"pop{BIG_POP}"]
+    result["targets"] = {
+        "outside_kernel_share_pop1000_le_5pct": big["outside_kernel_share"] <= 0.05,
+        "warm_start_lt_5s": result["demo"]["warm_first_generation_s"] < 5.0,
+    }
+    print(json.dumps(result, sort_keys=True))
+    return 0
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(prog="python -m neuroevo.bench")
+    ap.add_argument("--child")
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--skip-cold", action="store_true")
+    a = ap.parse_args()
+    if a.child:
+        _child(json.loads(a.child))
+    else:
+        sys.exit(main(quick=a.quick, skip_cold=a.skip_cold))
