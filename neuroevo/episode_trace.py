@@ -25,18 +25,24 @@ key                shape              meaning [unit]
 ``pulses``         (n, n_mu) uint8    end-plate pulse p(t) of the step [0/1]
 ``mn_spikes``      (n, n_mu) int      motoneuron spikes in the step [count]
 ``sensory_spikes`` (n, n_s) int       sensory-neuron spikes in the step [count]
+``command_spikes`` (n, n_c) int       command-neuron spikes in the step [count]
+``ext_torque``     (n,)               external torque on the limb [N m, counterclockwise]
+``limit``          (n,) uint8         the hard range limit acted in the step [0/1]
 ``afferents``      (n, 13)            afferent drives [Hz], ``plant.layout.SENSOR_NAMES``
 ``contact``        (n,)               obstacle contact force [N]
 ``unit_names``     list[str]          e.g. ``"m1_S0"``, ``"m2_FF0"``
 ``unit_types``     list[str]          ``"S"``, ``"FR"``, ``"FF"``
 ``unit_muscle``    (n_mu,) int        1 or 2
-``sensory_names``  list[str]          sensory neuron names (``"s0"``... if not given)
+``sensory_names``  list[str]          sensory neuron names (``SENSOR_NAMES`` when there
+                                      is one per afferent, else ``"s0"``...)
+``command_names``  list[str]          ``"c0"``, ``"c1"``...
 ``afferent_names`` list[str]          ``SENSOR_NAMES``
 =================  =================  ==========================================
 
 Missing optional arrays: ``mn_spikes`` defaults to ``pulses``; ``pulses`` to
 ``mn_spikes > 0``; ``velocity`` to a finite difference of ``length``;
-``sensory_spikes`` to an empty ``(n, 0)``; ``target`` to NaN; ``contact`` to 0.
+``sensory_spikes``/``command_spikes`` to an empty ``(n, 0)``; ``target`` to NaN;
+``contact``, ``ext_torque``, ``limit`` to 0.
 """
 
 from __future__ import annotations
@@ -64,6 +70,9 @@ _ALIASES: dict[str, tuple[str, ...]] = {
     "sensory_spikes": ("sensory_spikes", "spikes_sensory", "sensory_neuron_spikes"),
     "afferents": ("afferents", "sensory", "afferent", "drives"),
     "contact": ("contact", "contact_force", "contact_N"),
+    "command_spikes": ("command_spikes", "spikes_command", "cmd_spikes"),
+    "ext_torque": ("ext_torque", "ext_torque_Nm", "torque_ext"),
+    "limit": ("limit",),
     "time_s": ("time_s", "time", "t"),
 }
 
@@ -169,8 +178,13 @@ def episode_trace(src: Any, episode: int = 0, *, params: Any = None,
         else (np.asarray(spikes) > 0).astype(np.uint8)
     out["mn_spikes"] = np.asarray(spikes).astype(np.int64) if spikes is not None \
         else out["pulses"].astype(np.int64)
-    ss = _pick(_get(src, "sensory_spikes"), 2, episode)
-    out["sensory_spikes"] = np.zeros((n, 0), np.int64) if ss is None else np.asarray(ss).astype(np.int64)
+    for key in ("sensory_spikes", "command_spikes"):
+        ss = _pick(_get(src, key), 2, episode)
+        out[key] = np.zeros((n, 0), np.int64) if ss is None else np.asarray(ss).astype(np.int64)
+    x = _pick(_get(src, "ext_torque"), 1, episode)
+    out["ext_torque"] = np.zeros(n) if x is None else f64(x)
+    x = _pick(_get(src, "limit"), 1, episode)
+    out["limit"] = np.zeros(n, np.uint8) if x is None else (np.asarray(x) > 0).astype(np.uint8)
     aff = _pick(_get(src, "afferents"), 2, episode)
     out["afferents"] = np.zeros((n, len(SENSOR_NAMES))) if aff is None else f64(aff)
     c = _pick(_get(src, "contact"), 1, episode)
@@ -178,11 +192,14 @@ def episode_trace(src: Any, episode: int = 0, *, params: Any = None,
     names, types, muscle = _unit_tables(src, params, n_mu)
     out["unit_names"], out["unit_types"], out["unit_muscle"] = names, types, muscle
     sn = _get(src, "sensory_names")
-    out["sensory_names"] = list(sn) if sn is not None else [f"s{i}" for i in
-                                                              range(out["sensory_spikes"].shape[1])]
+    n_s = out["sensory_spikes"].shape[1]
+    out["sensory_names"] = (list(sn) if sn is not None else list(SENSOR_NAMES)
+                            if n_s == len(SENSOR_NAMES) else [f"s{i}" for i in range(n_s)])
+    out["command_names"] = [f"c{i}" for i in range(out["command_spikes"].shape[1])]
     out["afferent_names"] = list(SENSOR_NAMES)[: out["afferents"].shape[1]]
     for key in ("omega", "target", "length", "velocity", "force", "q_c", "c0", "t_sec",
-                "pulses", "mn_spikes", "sensory_spikes", "afferents", "contact", "time_s"):
+                "pulses", "mn_spikes", "sensory_spikes", "command_spikes", "afferents", "contact",
+                "ext_torque", "limit", "time_s"):
         if out[key].shape[0] != n:
             raise ValueError(f"trace {key} has {out[key].shape[0]} steps, theta has {n}")
     for key in ("q_c", "t_sec", "pulses", "mn_spikes"):

@@ -7,12 +7,14 @@ plant step per channel:
 =========================  ===========================  =============================================
 topic                      schema                       content
 =========================  ===========================  =============================================
-``/joint``                 ``neuroevo.Joint``           theta, omega, target [rad, rad/s], in deg too
+``/joint``                 ``neuroevo.Joint``           theta, omega, target [rad, rad/s], in deg
+                                                        too; external torque [N m], range limit
 ``/muscle/1``, ``/muscle/2`` ``neuroevo.Muscle``        length [m], velocity [m/s], force [N]
 ``/motor_units``           ``neuroevo.MotorUnits``      per unit (arrays in ``names`` order) Q_C,
                                                         C0, T_SEC [gf], pulse [0/1], ``types``
 ``/spikes/motoneurons``    ``neuroevo.Spikes``          spikes per unit in the step, fired indices
 ``/spikes/sensory``        ``neuroevo.Spikes``          spikes per sensory neuron in the step
+``/spikes/command``        ``neuroevo.Spikes``          spikes per command neuron in the step
 ``/afferents``             ``neuroevo.Afferents``       named afferent drives [Hz]
 ``/contact``               ``neuroevo.Contact``         obstacle contact force [N], in_contact
 ``/tf``                    ``foxglove.FrameTransform``  world -> limb (rotation about the pivot)
@@ -50,11 +52,12 @@ TOPIC_MUSCLE = ("/muscle/1", "/muscle/2")
 TOPIC_UNITS = "/motor_units"
 TOPIC_MN = "/spikes/motoneurons"
 TOPIC_SENSORY = "/spikes/sensory"
+TOPIC_COMMAND = "/spikes/command"
 TOPIC_AFFERENTS = "/afferents"
 TOPIC_CONTACT = "/contact"
 TOPIC_TF = "/tf"
 TOPIC_SCENE = "/scene"
-STEP_TOPICS = (TOPIC_JOINT, *TOPIC_MUSCLE, TOPIC_UNITS, TOPIC_MN, TOPIC_SENSORY,
+STEP_TOPICS = (TOPIC_JOINT, *TOPIC_MUSCLE, TOPIC_UNITS, TOPIC_MN, TOPIC_SENSORY, TOPIC_COMMAND,
                TOPIC_AFFERENTS, TOPIC_CONTACT, TOPIC_TF, TOPIC_SCENE)
 
 _NUM = {"type": ["number", "null"]}  # null: not finite (a diverged episode)
@@ -71,7 +74,7 @@ def _obj(title: str, desc: str, props: dict) -> dict:
 
 JOINT_SCHEMA = _obj("neuroevo.Joint", "Joint state and target at the end of a plant step.", {
     "theta_rad": _NUM, "omega_rad_per_s": _NUM, "target_rad": _NUM,
-    "theta_deg": _NUM, "target_deg": _NUM})
+    "theta_deg": _NUM, "target_deg": _NUM, "ext_torque_Nm": _NUM, "limit": {"type": "boolean"}})
 MUSCLE_SCHEMA = _obj("neuroevo.Muscle", "One muscle in a plant step.", {
     "muscle": {"type": "integer"}, "length_m": _NUM, "velocity_m_per_s": _NUM, "force_N": _NUM})
 UNITS_SCHEMA = _obj("neuroevo.MotorUnits", "Every motor unit in a plant step (arrays in `names` order).", {
@@ -121,6 +124,7 @@ def write_replay_mcap(path: str | os.PathLike, traces: Sequence[Mapping[str, Any
         w.add_channel(TOPIC_UNITS, UNITS_SCHEMA)
         w.add_channel(TOPIC_MN, SPIKES_SCHEMA)
         w.add_channel(TOPIC_SENSORY, SPIKES_SCHEMA)
+        w.add_channel(TOPIC_COMMAND, SPIKES_SCHEMA)
         w.add_channel(TOPIC_AFFERENTS, afferents_schema(first["afferent_names"] if first else []))
         w.add_channel(TOPIC_CONTACT, CONTACT_SCHEMA)
         w.add_channel(TOPIC_TF, fx.load_schema(fx.SCHEMA_FRAME_TRANSFORM))
@@ -139,6 +143,10 @@ def write_replay_mcap(path: str | os.PathLike, traces: Sequence[Mapping[str, Any
             pulses = np.asarray(tr["pulses"]).astype(int)
             mn = np.asarray(tr["mn_spikes"]).astype(int)
             ss = np.asarray(tr["sensory_spikes"]).astype(int)
+            cs = np.asarray(tr["command_spikes"]).astype(int)
+            cnames = list(tr["command_names"])
+            ext = _fl(tr["ext_torque"])
+            limit = np.asarray(tr["limit"]) > 0
             aff = np.asarray(tr["afferents"], np.float64)
             contact = np.asarray(tr["contact"], np.float64)
             th_draw = np.asarray(tr["theta"], np.float64)
@@ -149,7 +157,8 @@ def write_replay_mcap(path: str | os.PathLike, traces: Sequence[Mapping[str, Any
                 w.write(TOPIC_JOINT, {**base, "theta_rad": th, "omega_rad_per_s": omega[k],
                                       "target_rad": tg,
                                       "theta_deg": None if th is None else math.degrees(th),
-                                      "target_deg": None if tg is None else math.degrees(tg)}, t_ns)
+                                      "target_deg": None if tg is None else math.degrees(tg),
+                                      "ext_torque_Nm": ext[k], "limit": bool(limit[k])}, t_ns)
                 for m in range(2):
                     w.write(TOPIC_MUSCLE[m], {**base, "muscle": m + 1, "length_m": _f(length[k, m]),
                                               "velocity_m_per_s": _f(vel[k, m]),
@@ -162,6 +171,8 @@ def write_replay_mcap(path: str | os.PathLike, traces: Sequence[Mapping[str, Any
                                    "fired": np.nonzero(mn[k])[0].tolist()}, t_ns)
                 w.write(TOPIC_SENSORY, {**base, "names": snames, "count": ss[k].tolist(),
                                         "fired": np.nonzero(ss[k])[0].tolist()}, t_ns)
+                w.write(TOPIC_COMMAND, {**base, "names": cnames, "count": cs[k].tolist(),
+                                        "fired": np.nonzero(cs[k])[0].tolist()}, t_ns)
                 w.write(TOPIC_AFFERENTS, {**base, **dict(zip(anames, _fl(aff[k])))}, t_ns)
                 w.write(TOPIC_CONTACT, {**base, "force_N": _f(contact[k]),
                                         "in_contact": bool(contact[k] > 0.0)}, t_ns)
@@ -205,6 +216,19 @@ class ReplayResult:
     n_steps: int
     counts: dict = field(default_factory=dict)
     plots: list = field(default_factory=list)
+
+    def summary(self) -> str:
+        """A few lines for the command line."""
+        same = "equal bit for bit" if self.matches else "DIFFERENT (not reproduced)"
+        lines = [f"replay: {self.path}",
+                 f"  generation {self.generation}, individual {self.index}, genes sha256 "
+                 f"{self.genes_sha256[:16]}...",
+                 f"  {self.n_episodes} episodes x {self.n_steps} steps, "
+                 f"{sum(self.counts.values())} messages on {len(self.counts)} topics",
+                 f"  fitness {self.fitness!r} (logged {self.logged_fitness!r}): {same}"]
+        if self.plots:
+            lines.append(f"  plots: {len(self.plots)} PNGs in {Path(self.plots[0]).parent}")
+        return "\n".join(lines)
 
 
 def default_traced_evaluator(spec, genes: np.ndarray, generation: int, index_offset: int):

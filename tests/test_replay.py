@@ -293,3 +293,31 @@ def test_replay_run_user_errors(standin_run, tmp_path):
         replay_run(standin_run, generation=9, traced_evaluator=_plant_traced)
     with pytest.raises(UserError, match="not a run folder|no such run folder"):
         replay_run(tmp_path / "nothing", traced_evaluator=_plant_traced)
+
+
+def test_replay_of_a_tiny_real_run(tmp_path):
+    """The real thing: direct encoding, the fused closed-loop kernel, the generation loop."""
+    pytest.importorskip("neuroevo.evaluate")
+    from neuroevo.config import validate_dict
+    from neuroevo.replay import replay_run
+    from neuroevo.run import start_run
+    from neuroevo.runlog import read_generations
+    cfg = validate_dict({"name": "tiny", "seed": 5, "population": 4, "generations": 2,
+                         "encoding": {"name": "direct", "params": {"n_inter": 4}},
+                         "task": {"name": "hold", "episodes": 2, "duration_s": 0.3, "settle_s": 0.1}})
+    run_dir = tmp_path / "run"
+    start_run(cfg, run_dir, progress=False)
+    recs = read_generations(run_dir)
+    res = replay_run(run_dir, generation=1, traced_evaluator=None)
+    assert res.matches, res.summary()
+    assert res.fitness == recs[1]["best"]["fitness"]
+    c = read_json_mcap(res.path)
+    for t in STEP_TOPICS:
+        assert len(c.by_topic(t)) == 2 * 30, t
+    tf_v = jsonschema.Draft202012Validator(fx.load_schema("foxglove.FrameTransform"))
+    sc_v = jsonschema.Draft202012Validator(fx.load_schema("foxglove.SceneUpdate"))
+    for m in c.by_topic(TOPIC_TF):
+        tf_v.validate(m.data)
+    for m in c.by_topic(TOPIC_SCENE)[::5]:
+        sc_v.validate(m.data)
+    assert "equal bit for bit" in res.summary()
