@@ -18,6 +18,7 @@ Measured on this machine (fixed seeds below): theta within ~2e-14 relative,
 forces and sensory drives within ~1e-11 of their scale.
 """
 
+import importlib.util
 import sys
 from pathlib import Path
 
@@ -27,8 +28,17 @@ import pytest
 from plant import PlantParams, simulate_batch
 from plant import layout as L
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
-from numpy_plant import numpy_params, plant_init, plant_step, simulate_batch_numpy  # noqa: E402
+# benchmarks/ is not a package (and holds a script named plant.py): load the
+# reference by path rather than putting that folder on sys.path.
+_spec = importlib.util.spec_from_file_location(
+    "numpy_plant", Path(__file__).resolve().parent.parent / "benchmarks" / "numpy_plant.py")
+_np_plant = importlib.util.module_from_spec(_spec)
+sys.modules.setdefault(_spec.name, _np_plant)  # dataclasses look their module up there
+_spec.loader.exec_module(_np_plant)
+numpy_params = _np_plant.numpy_params
+plant_init = _np_plant.plant_init
+plant_step = _np_plant.plant_step
+simulate_batch_numpy = _np_plant.simulate_batch_numpy
 
 RTOL = 1e-9
 FLOAT_CHANNELS = ("omega", "length", "velocity", "force", "sensory", "contact_force",
