@@ -340,6 +340,7 @@ def rewrite_json_mcap(contents: McapContents, path: str | os.PathLike,
     kept; messages are kept if ``keep`` is None or ``keep(msg)`` is true."""
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+    _chmod_default(fd)
     try:
         with os.fdopen(fd, "wb") as fh:
             w = JsonMcapWriter(fh, compression=compression)
@@ -372,6 +373,24 @@ def copy_into(w: JsonMcapWriter, contents: McapContents,
     for m in contents.messages:
         if keep is None or keep(m):
             w.write_raw(m.topic, m.raw, m.log_time, m.publish_time)
+
+
+def _chmod_default(fd: int) -> None:
+    """Give a ``mkstemp`` file (mode 0600) the mode a plain ``open`` would (0666 & ~umask).
+    The umask is read from /proc (setting it to read it would race other threads)."""
+    mask = 0o022
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    mask = int(line.split()[1], 8)
+                    break
+    except (OSError, ValueError):
+        pass
+    try:
+        os.fchmod(fd, 0o666 & ~mask)
+    except OSError:
+        pass
 
 
 def _fsync_dir(folder: Path) -> None:

@@ -33,6 +33,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from neuroevo.episode_trace import TYPE_NAMES, episode_trace  # noqa: E402
 
@@ -72,6 +73,7 @@ def plot_fitness_terms(records: Sequence[dict], path: Path) -> Path | None:
         ax.plot(gens, vals["mean"], color="#08519c", lw=1.5, label="mean")
         ax.set_title(term)
         ax.set_xlabel("generation")
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         finite = np.concatenate([v[np.isfinite(v)] for v in vals.values()])
         if finite.size and finite.min() > 0 and finite.max() / finite.min() > 100:
             ax.set_yscale("log")
@@ -83,6 +85,7 @@ def plot_fitness_terms(records: Sequence[dict], path: Path) -> Path | None:
     ax.set_title("best fitness (cost, lower is better)" if np.ndim(records[0]["best"]["fitness"]) == 0
                  else "best: first objective")
     ax.set_xlabel("generation")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     for ax in axes[n:]:
         ax.axis("off")
     return _save(fig, path)
@@ -181,11 +184,49 @@ def recruitment_forces(trace: dict, burst_gap_s: float = 0.05) -> list[np.ndarra
     return out
 
 
+def firing_vs_force(trace: dict, muscle: int, n_bins: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """``(bin centres [N] (n_bins,), firing probability per step (n_bins, n_mu))``: for
+    the steps whose force of ``muscle`` (1 or 2) falls in each of ``n_bins`` equal
+    force bins, the fraction in which each unit spiked (NaN for an empty bin)."""
+    f = trace["force"][:, muscle - 1]
+    ok = np.isfinite(f)
+    lo, hi = (float(f[ok].min()), float(f[ok].max())) if ok.any() else (0.0, 1.0)
+    hi = hi if hi > lo else lo + 1.0
+    edges = np.linspace(lo, hi, n_bins + 1)
+    idx = np.clip(np.digitize(f, edges) - 1, 0, n_bins - 1)
+    fired = trace["mn_spikes"] > 0
+    prob = np.full((n_bins, fired.shape[1]), np.nan)
+    for b in range(n_bins):
+        sel = ok & (idx == b)
+        if sel.any():
+            prob[b] = fired[sel].mean(axis=0)
+    return 0.5 * (edges[:-1] + edges[1:]), prob
+
+
 def plot_recruitment(trace: dict, path: Path, burst_gap_s: float = 0.05) -> Path:
-    """Force at burst onset per unit, units ordered by muscle and type (size principle)."""
+    """Top: force at burst onset per unit, units ordered by muscle and type. Bottom:
+    each unit's firing probability per step against its muscle's force (size
+    principle: S units fire from low forces on, FF units only at high forces)."""
     order = unit_order(trace)
     forces = recruitment_forces(trace, burst_gap_s)
-    fig, ax = plt.subplots(figsize=(7.5, 3.6))
+    fig = plt.figure(figsize=(8.5, 6.4))
+    ax = fig.add_subplot(2, 1, 1)
+    for mi in (1, 2):
+        axm = fig.add_subplot(2, 2, 2 + mi)
+        centres, prob = firing_vs_force(trace, mi)
+        seen = set()
+        for i in order:
+            if int(trace["unit_muscle"][i]) != mi:
+                continue
+            ty = trace["unit_types"][i]
+            axm.plot(centres, prob[:, i], color=TYPE_COLORS.get(ty, "k"), marker=".", lw=1.0,
+                     label=ty if ty not in seen else None)
+            seen.add(ty)
+        axm.set_title(f"muscle {mi}: which units fire as force rises", fontsize=10)
+        axm.set_xlabel(f"muscle {mi} force [N]")
+        axm.set_ylabel("P(spike) per step")
+        axm.set_ylim(-0.03, 1.03)
+        axm.legend(fontsize=7)
     for x, i in enumerate(order):
         f = forces[i]
         col = TYPE_COLORS.get(trace["unit_types"][i], "k")
@@ -198,7 +239,7 @@ def plot_recruitment(trace: dict, path: Path, burst_gap_s: float = 0.05) -> Path
     m = np.asarray(trace["unit_muscle"])[order]
     for x in np.nonzero(np.diff(m))[0]:
         ax.axvline(x + 0.5, color="grey", lw=0.8)
-    ax.set_ylabel("muscle force at burst onset [N]")
+    ax.set_ylabel("force at burst onset [N]")
     ax.set_title("recruitment: force when each unit starts a burst (bar: median)")
     return _save(fig, path)
 

@@ -69,7 +69,8 @@ import jsonschema
 import numpy as np
 
 from neuroevo.errors import UserError
-from neuroevo.mcap_json import (JsonMcapWriter, McapContents, _fsync_dir, read_json_mcap,
+from neuroevo.mcap_json import (JsonMcapWriter, McapContents, _chmod_default, _fsync_dir,
+                                read_json_mcap,
                                 restore_nonfinite, rewrite_json_mcap, to_jsonable)
 
 RUNLOG_FILENAME = "runlog.mcap"
@@ -321,6 +322,7 @@ class RunLogWriter:
                     if keep_up_to is None or g["generation"] <= keep_up_to]
         fd, tmp = tempfile.mkstemp(prefix=self.path.name + ".", suffix=".tmp",
                                    dir=self.path.parent)
+        _chmod_default(fd)
         fh = os.fdopen(fd, "wb")
         try:
             self._w = JsonMcapWriter(fh, chunk_size=64 << 20)

@@ -3,7 +3,7 @@
 import numpy as np
 
 from neuroevo.episode_trace import episode_trace, synthetic_trace
-from neuroevo.plots import make_plots, recruitment_forces, unit_order
+from neuroevo.plots import firing_vs_force, make_plots, recruitment_forces, unit_order
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -53,3 +53,15 @@ def test_unit_order_and_recruitment_onsets():
     f = recruitment_forces(tr, burst_gap_s=0.05)
     assert np.allclose(f[0], [0.9, 2.9]) and np.allclose(f[7], [3.9])
     assert f[1].size == 0
+
+
+def test_firing_vs_force_bins():
+    tr = episode_trace(synthetic_trace(100))
+    tr["force"][:, 0] = np.linspace(0.0, 1.0, 100)
+    tr["mn_spikes"][:] = 0
+    tr["mn_spikes"][:, 0] = 1                 # always fires
+    tr["mn_spikes"][75:, 7] = 1               # fires only in the top quarter of forces
+    centres, prob = firing_vs_force(tr, 1, n_bins=4)
+    assert np.allclose(centres, [0.125, 0.375, 0.625, 0.875])
+    assert np.array_equal(prob[:, 0], [1, 1, 1, 1])
+    assert np.array_equal(prob[:, 7], [0, 0, 0, 1])
