@@ -53,6 +53,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+import plant.jit  # noqa: F401  (first: the numba cache folder keyed by the code version)
 from genomes.encoders import command_rates, encoder_increments
 from genomes.network import network_reset, network_substep
 from plant.layout import (
@@ -105,7 +106,7 @@ def trace_columns(n_mu: int, n_in: int) -> dict[str, slice]:
     return cols
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _finite_net(v, i_e, i_i):
     """True when every membrane potential and synaptic current is finite."""
     for i in range(v.shape[0]):
@@ -114,7 +115,7 @@ def _finite_net(v, i_e, i_i):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _run_pair(q, n_ep, pj, pmu, pm, theta0, omega0, target, ext, settle,
               noise, has_noise, substeps, dt_n,
               w, delay, decay_m, bias_term, prop_e, prop_i, theta_n,
@@ -286,7 +287,7 @@ def _run_pair(q, n_ep, pj, pmu, pm, theta0, omega0, target, ext, settle,
     diverged[k, e] = False
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, error_model="numpy", parallel=True)
 def _closed_loop_kernel(pj, pmu, pm, theta0, omega0, target, ext, settle,
                         noise, has_noise, substeps, dt_n,
                         w, delay, decay_m, bias_term, prop_e, prop_i, theta_n,

@@ -1,0 +1,160 @@
+"""Benchmark: the fused closed-loop kernel (plant + spiking network), a generation's evaluation.
+
+Population ``--pop`` (default 1000) random genomes of the default direct
+encoding (13 sensory + 6 command input neurons, 16 interneurons, 16
+motoneurons: 51 neurons, 1 ms sub-step, 10 sub-steps per 10 ms plant step),
+``--episodes`` (4) hold episodes of ``--duration`` (5 s) each, evaluated by
+``neuroevo.evaluate`` on 1 and 2 numba threads.
+
+Figures:
+
+- individual-plant-steps per second (each with its 10 neural sub-steps),
+- wall time of one generation (the whole ``evaluate`` call: episodes, decode, kernel),
+- neuron updates per second = ind-steps x sub-steps x neurons (all 51 neurons:
+  input pulse generators and LIF neurons, as a Brian2 network of the same
+  neurons counts them) per second; LIF-only updates are printed beside it,
+- the Brian2 figure from ``benchmarks/brian2_network.py`` (run as a subprocess;
+  its last line is a JSON object with ``brian2_neuron_updates_per_s``), and the
+  ratio of ours at 2 threads to it.
+
+Usage::
+
+    .venv/bin/python benchmarks/closed_loop.py                 # full size (CPU heavy)
+    .venv/bin/python benchmarks/closed_loop.py --pop 50 --duration 1 --no-brian2
+
+The last line printed is one JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+# benchmarks/plant.py would shadow the plant package: run with the repository root on the path instead
+sys.path[:] = [x for x in sys.path if Path(x or ".").resolve() != HERE]
+sys.path.insert(0, str(HERE.parent))
+
+
+def _brian2(args) -> dict:
+    """Run the Brian2 benchmark script and return its last-line JSON (or a note why not)."""
+    script = HERE / "brian2_network.py"
+    if args.no_brian2:
+        return {"note": "skipped (--no-brian2)"}
+    if args.brian2_json:
+        return json.loads(Path(args.brian2_json).read_text().strip().splitlines()[-1])
+    if not script.exists():
+        return {"note": f"{script.name} not found"}
+    cmd = [args.brian2_python or sys.executable, str(script), "--pop", str(args.pop),
+           "--duration", str(args.duration)]
+    try:
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=args.brian2_timeout)
+    except subprocess.TimeoutExpired:
+        return {"note": f"brian2 benchmark timed out after {args.brian2_timeout} s"}
+    lines = [ln for ln in r.stdout.strip().splitlines() if ln.strip()]
+    if r.returncode != 0 or not lines:
+        tail = (r.stderr.strip().splitlines() or ["no output"])[-1]
+        return {"note": f"brian2 benchmark failed (exit {r.returncode}): {tail}"}
+    for ln in lines:
+        if not ln.startswith("{"):
+            print(f"  brian2: {ln}")
+    try:
+        return json.loads(lines[-1])
+    except json.JSONDecodeError:
+        return {"note": f"brian2 benchmark's last line is not JSON: {lines[-1][:80]}"}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--pop", type=int, default=1000, help="population size (default 1000)")
+    ap.add_argument("--episodes", type=int, default=4, help="episodes per individual (default 4)")
+    ap.add_argument("--duration", type=float, default=5.0, help="episode length [s] (default 5)")
+    ap.add_argument("--repeat", type=int, default=1, help="timed repetitions per thread count (best kept)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--no-brian2", action="store_true", help="skip the Brian2 comparison")
+    ap.add_argument("--brian2-json", help="read the Brian2 result from this file instead of running it")
+    ap.add_argument("--brian2-python", help="Python interpreter with brian2 installed (default: this one)")
+    ap.add_argument("--brian2-timeout", type=float, default=900.0)
+    args = ap.parse_args(argv)
+
+    import numba
+
+    import genomes
+    import neuroevo
+    from neuroevo.tasks import HoldTask
+    from plant import PlantParams
+
+    enc = genomes.make_encoding("direct")
+    plant = PlantParams()
+    task = HoldTask(episodes=args.episodes, duration_s=args.duration,
+                    settle_s=min(1.0, args.duration / 2))
+    g = enc.random_genomes(np.random.default_rng(args.seed), args.pop)
+    n_steps = task.n_steps(plant.dt_s)
+    p = enc.params
+    n_neurons = enc.n_in + enc.n_post
+    print(f"network: {enc.n_sens} sensory + {enc.n_cmd} command inputs, {enc.n_inter} interneurons, "
+          f"{enc.n_mu} motoneurons = {n_neurons} neurons ({enc.n_post} LIF); {enc.n_genes} genes; "
+          f"sub-step {p.dt_n_ms} ms x {p.substeps} per {plant.dt_s * 1e3:g} ms plant step")
+    print(f"population {args.pop} x {args.episodes} episodes x {args.duration:g} s = "
+          f"{n_steps} plant steps each; numba threads available: {numba.config.NUMBA_NUM_THREADS}")
+    t0 = time.perf_counter()
+    neuroevo.evaluate(g[:2], enc, task, plant, args.seed, 0)
+    print(f"first call (compile or cache load, 2 individuals): {time.perf_counter() - t0:.2f} s")
+
+    ind_steps = args.pop * args.episodes * n_steps
+    res = {}
+    ref = None
+    for th in (1, 2):
+        if th > numba.config.NUMBA_NUM_THREADS:
+            continue
+        best = float("inf")
+        for _ in range(args.repeat):
+            t0 = time.perf_counter()
+            m = neuroevo.evaluate(g, enc, task, plant, args.seed, 0, threads=th)
+            best = min(best, time.perf_counter() - t0)
+        if ref is None:
+            ref = m
+        elif not ref.equal(m):
+            print("WARNING: 1-thread and 2-thread metrics differ", file=sys.stderr)
+        res[th] = best
+        print(f"{th} thread(s): generation {best:.3f} s, {ind_steps / best:,.0f} ind-steps/s, "
+              f"{ind_steps * p.substeps * n_neurons / best:,.0f} neuron-updates/s "
+              f"({ind_steps * p.substeps * enc.n_post / best:,.0f} LIF updates/s)")
+    print(f"mean effort {ref.effort.mean():.3f}, motoneuron spikes per unit-second "
+          f"{ref.spikes_per_mu.mean() / args.duration:.1f}, diverged {int(ref.diverged.sum())}")
+
+    t2 = res.get(2, res[1])
+    nu2 = ind_steps * p.substeps * n_neurons / t2
+    b = _brian2(args)
+    b_rate = b.get("brian2_neuron_updates_per_s")
+    for k, v in b.items():
+        print(f"  brian2 {k}: {v}")
+    out = {
+        "pop": args.pop, "episodes": args.episodes, "duration_s": args.duration,
+        "n_neurons": n_neurons, "n_lif": enc.n_post, "substeps": p.substeps,
+        "ind_steps_per_s_1t": ind_steps / res[1],
+        "ind_steps_per_s_2t": ind_steps / t2,
+        "generation_s_1t": res[1],
+        "generation_s_2t": t2,
+        "neuron_updates_per_s_2t": nu2,
+        "lif_updates_per_s_2t": ind_steps * p.substeps * enc.n_post / t2,
+        "brian2_neuron_updates_per_s": b_rate,
+        "brian2_target": b.get("brian2_target", b.get("target")),
+        "speedup_vs_brian2": (nu2 / b_rate) if b_rate else None,
+        "cpu_count": os.cpu_count(),
+    }
+    if "note" in b:
+        out["brian2_note"] = b["note"]
+    print(json.dumps(out))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
