@@ -142,3 +142,13 @@ def test_bad_input_is_one_user_error(kwargs, needle):
     with pytest.raises(UserError, match=needle):
         neuroevo.evaluate(args.pop("genomes"), args.pop("encoding"), args.pop("task"),
                           args.pop("plant_params"), args.pop("seed"), args.pop("generation"), **args)
+
+
+def test_import_neuroevo_is_light():
+    import subprocess
+    import sys
+
+    code = ("import sys, neuroevo; assert 'numba' not in sys.modules, 'numba imported'; "
+            "assert callable(neuroevo.evaluate); assert neuroevo.Metrics is not None; print('ok')")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr

@@ -131,3 +131,15 @@ def test_withdraw_overrides_are_plant_params_keys():
     p = PlantParams.from_dict({**base.to_dict(), **ov})
     assert p.obstacle_enabled and p.obstacle_dir == 1
     assert p.obstacle_angle_rad == math.radians(110.0)
+
+
+@pytest.mark.parametrize("name", sorted(TASKS))
+def test_dump_round_trip_and_schema(name):
+    from pydantic import TypeAdapter
+
+    from neuroevo.tasks import TaskConfig
+
+    t = make_task({"name": name})
+    assert make_task(t.model_dump(mode="json")) == t
+    schema = TypeAdapter(TaskConfig).json_schema()
+    assert "discriminator" in schema or "oneOf" in schema
