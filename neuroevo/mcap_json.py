@@ -43,6 +43,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterable
 
 import numpy as np
+from mcap.exceptions import EndOfFile
 from mcap.records import Attachment, Channel, Footer, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
@@ -325,6 +326,12 @@ def read_json_mcap(source: str | os.PathLike | bytes, *, decode: bool = True) ->
             elif isinstance(rec, Footer):
                 out.finished = True
             last_ok = reader._stream.count  # noqa: SLF001 (position after the record)
+    except EndOfFile:
+        if last_ok != valid:  # pragma: no cover - the framing walk makes this unreachable
+            out.problem = f"record cut short after byte {last_ok}"
+            valid = last_ok
+        elif out.problem is None:
+            out.problem = "no footer (still being written, or the writer was stopped)"
     except Exception as exc:  # a complete-looking but corrupt record ends the readable part
         out.problem = f"unreadable record after byte {last_ok}: {type(exc).__name__}: {exc}"
         valid = last_ok
