@@ -267,3 +267,19 @@ def test_make_backend_from_config_section():
     cfg = ExperimentConfig(backend={"name": "local", "threads": 2})
     be = make_backend(cfg.backend, standin_spec(), evaluator=standin_evaluator)
     assert isinstance(be, LocalBackend) and be.threads == 2
+
+
+def test_real_evaluate_batches_with_offsets_equal_one_call():
+    """The contract DaskBackend rests on, with the real kernel: rows i:j evaluated
+    with index_offset=i, concatenated, equal one call bit for bit."""
+    from neuroevo.backends import built_objects, default_evaluator
+    from neuroevo.evaluate import Metrics
+
+    spec = EvalSpec(encoding="direct", task={"name": "hold", "episodes": 2, "duration_s": 0.3, "settle_s": 0.1},
+                    seed=9)
+    encoding, _, _ = built_objects(spec)
+    g = encoding.random_genomes(np.random.default_rng(4), 7)
+    whole = LocalBackend(spec, threads=2).evaluate(g, 1)
+    parts = [default_evaluator(spec, g[i:j], 1, i, 1).as_dict() for i, j in batch_ranges(7, batch_size=3)]
+    assert_metrics_equal(whole, metrics_from_dict(Metrics, concat_metrics(parts)))
+    assert isinstance(whole, Metrics) and whole.error_rms.shape == (7, 2)

@@ -1,8 +1,10 @@
 """Tests of neuroevo.dask_backend on LocalClusters started in the test process.
 
+The evaluations are real (``neuroevo.evaluate`` through the backends' default
+evaluator) and tiny: 8 individuals, 1 episode of 0.5 s of the hold task.
 Every cluster is closed by its fixture, and the teardown checks that its
-worker processes are gone.  Populations are tiny; the evaluator is
-``test_backends.standin_evaluator`` (noise keyed by global index).
+worker processes are gone.  The evaluator wrappers below run on the workers,
+which import them from this module by reference.
 """
 
 from __future__ import annotations
@@ -18,15 +20,51 @@ import pytest
 
 distributed = pytest.importorskip("distributed")
 
-from neuroevo.backends import LocalBackend, make_backend  # noqa: E402
+from neuroevo.backends import EvalSpec, LocalBackend, built_objects, default_evaluator, make_backend  # noqa: E402
 from neuroevo.dask_backend import DaskBackend  # noqa: E402
 from neuroevo.errors import UserError  # noqa: E402
-from test_backends import (  # noqa: E402
-    assert_metrics_equal,
-    random_genes,
-    standin_evaluator,
-    standin_spec,
-)
+from test_backends import assert_metrics_equal, standin_evaluator, standin_spec  # noqa: E402
+
+#: Folder (set by the cluster fixture, inherited by the worker processes) where
+#: ``killing_evaluator`` leaves one marker per generation it has killed a worker in.
+KILL_DIR_ENV = "NEUROEVO_TEST_KILL_DIR"
+
+SPEC = EvalSpec(encoding="direct", encoding_params={},
+                task={"name": "hold", "episodes": 1, "duration_s": 0.5, "settle_s": 0.1,
+                      "theta0_jitter_deg": 20.0},
+                plant={}, seed=5)
+
+
+def killing_evaluator(spec, genes, generation, index_offset, threads):
+    """The default evaluator, except that the first batch (> 1 individual) of each
+    generation kills its own worker process before finishing (a worker lost
+    mid-generation); the marker file records the killed pid."""
+    folder = os.environ.get(KILL_DIR_ENV)
+    if folder and genes.shape[0] > 1:
+        try:
+            fd = os.open(os.path.join(folder, f"kill-g{generation}"), os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            pass
+        else:
+            os.write(fd, str(os.getpid()).encode())
+            os.close(fd)
+            os._exit(1)
+    return default_evaluator(spec, genes, generation, index_offset, threads)
+
+
+def slow_evaluator(spec, genes, generation, index_offset, threads):
+    """The default evaluator after 0.3 s of sleep (so a batch can be killed while it runs)."""
+    time.sleep(0.3)
+    return default_evaluator(spec, genes, generation, index_offset, threads)
+
+
+def _genes(n_pop: int, seed: int) -> np.ndarray:
+    encoding, _, _ = built_objects(SPEC)
+    return encoding.random_genomes(np.random.default_rng(seed), n_pop)
+
+
+def _local(genes: np.ndarray, generation: int):
+    return LocalBackend(SPEC, threads=1).evaluate(genes, generation)
 
 
 def _wait_dead(pids, timeout=20.0):
@@ -57,8 +95,10 @@ def _worker_pids(client) -> dict[str, int]:
 
 
 @pytest.fixture(scope="module")
-def cluster2():
+def cluster2(tmp_path_factory):
     """A LocalCluster of 2 single-threaded worker processes, shared by this module."""
+    old = os.environ.get(KILL_DIR_ENV)
+    os.environ[KILL_DIR_ENV] = str(tmp_path_factory.mktemp("kills"))
     cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                        dashboard_address=":0", silence_logs=logging.ERROR)
     client = distributed.Client(cluster, set_as_default=False)
@@ -68,31 +108,33 @@ def cluster2():
         yield cluster
     finally:
         cluster.close()
+        if old is None:
+            os.environ.pop(KILL_DIR_ENV, None)
+        else:
+            os.environ[KILL_DIR_ENV] = old
         assert _wait_dead(pids), "worker processes left running"
 
 
 def test_dask_equals_local_any_batch_split(cluster2):
-    spec = standin_spec(episodes=2)
-    g = random_genes(8)
-    local = LocalBackend(spec, threads=1, evaluator=standin_evaluator).evaluate(g, 3)
+    g = _genes(8, seed=0)
+    local = _local(g, 3)
+    assert not local.diverged.all()
     for bs in (None, 1, 3, 8):
-        with DaskBackend(spec, scheduler=cluster2.scheduler_address, batch_size=bs,
-                         evaluator=standin_evaluator) as be:
+        with DaskBackend(SPEC, scheduler=cluster2.scheduler_address, batch_size=bs) as be:
             if bs is None:
                 assert be.batches(8) == [(0, 2), (2, 4), (4, 6), (6, 8)]  # 2 per worker
             got = be.evaluate(g, 3)
             assert type(got) is type(local)
             assert_metrics_equal(got, local)
-            # a second generation on the same (warm) backend
-            assert_metrics_equal(be.evaluate(g, 4), LocalBackend(spec, evaluator=standin_evaluator).evaluate(g, 4))
+    # a second generation on a warm backend, and batches of unequal size
+    with DaskBackend(SPEC, scheduler=cluster2.scheduler_address, batch_size=5) as be:
+        assert_metrics_equal(be.evaluate(g, 4), _local(g, 4))
 
 
 def test_dask_owned_cluster_one_worker_and_close():
-    spec = standin_spec()
-    g = random_genes(5)
-    local = LocalBackend(spec, evaluator=standin_evaluator).evaluate(g, 0)
-    be = make_backend({"name": "dask", "workers": 1, "threads_per_worker": 1, "batch_size": None},
-                      spec, evaluator=standin_evaluator)
+    g = _genes(5, seed=1)
+    local = _local(g, 0)
+    be = make_backend({"name": "dask", "workers": 1, "threads_per_worker": 1, "batch_size": None}, SPEC)
     try:
         assert isinstance(be, DaskBackend) and len(be.worker_addresses()) == 1
         pids = list(_worker_pids(be.client).values())
@@ -105,31 +147,27 @@ def test_dask_owned_cluster_one_worker_and_close():
         be.evaluate(g, 0)
 
 
-def test_worker_lost_mid_generation_same_result(cluster2, tmp_path):
+def test_worker_lost_mid_generation_same_result(cluster2):
     """The first real batch kills its own worker process (os._exit) while the others run."""
-    marker = tmp_path / "killed"
-    spec = standin_spec(episodes=2, kill_marker=str(marker))
-    g = random_genes(8, seed=1)
-    with DaskBackend(spec, scheduler=cluster2.scheduler_address, batch_size=2,
-                     evaluator=standin_evaluator) as be:
+    g = _genes(8, seed=2)
+    marker = os.path.join(os.environ[KILL_DIR_ENV], "kill-g2")
+    with DaskBackend(SPEC, scheduler=cluster2.scheduler_address, batch_size=2,
+                     evaluator=killing_evaluator) as be:
         before = _worker_pids(be.client)
         got = be.evaluate(g, 2)
-        assert marker.exists(), "no worker was killed: the test tested nothing"
-        killed_pid = int(marker.read_text())
-        assert killed_pid in before.values()
+        assert os.path.exists(marker), "no worker was killed: the test tested nothing"
+        with open(marker) as fh:
+            assert int(fh.read()) in before.values()
         be.client.wait_for_workers(2, timeout=30)  # the nanny restarts it
-    # the reference: the same population locally (marker exists now, so no kill)
-    ref = LocalBackend(spec, evaluator=standin_evaluator).evaluate(g, 2)
-    assert_metrics_equal(got, ref)
+    assert_metrics_equal(got, _local(g, 2))
 
 
 def test_worker_sigkilled_from_outside_mid_generation(cluster2):
-    """SIGKILL one worker process while its batches are running (0.3 s each)."""
-    spec = standin_spec(episodes=2, sleep_s=0.3)
-    g = random_genes(8, seed=2)
-    ref = LocalBackend(spec, evaluator=standin_evaluator).evaluate(g, 1)
-    with DaskBackend(spec, scheduler=cluster2.scheduler_address, batch_size=1,
-                     evaluator=standin_evaluator) as be:
+    """SIGKILL one worker process while it runs a batch (0.3 s each); same generation."""
+    g = _genes(8, seed=3)
+    ref = _local(g, 1)
+    with DaskBackend(SPEC, scheduler=cluster2.scheduler_address, batch_size=1,
+                     evaluator=slow_evaluator) as be:
         be.warm(g, 1)
         pids = _worker_pids(be.client)
         victim = sorted(pids)[0]
@@ -140,14 +178,13 @@ def test_worker_sigkilled_from_outside_mid_generation(cluster2):
 
         t = threading.Thread(target=run)
         t.start()
-        # wait until the victim is busy with a batch, then kill it
-        deadline = time.monotonic() + 20
+        deadline = time.monotonic() + 30
         while time.monotonic() < deadline and not be.client.processing(workers=[victim]).get(victim):
             time.sleep(0.02)
         assert be.client.processing(workers=[victim]).get(victim), "victim never got a batch"
         time.sleep(0.1)
         os.kill(pids[victim], signal.SIGKILL)
-        t.join(timeout=60)
+        t.join(timeout=120)
         assert not t.is_alive()
         assert_metrics_equal(done["m"], ref)
         be.client.wait_for_workers(2, timeout=30)
@@ -156,8 +193,7 @@ def test_worker_sigkilled_from_outside_mid_generation(cluster2):
 
 def test_unreachable_scheduler_is_a_user_error():
     with pytest.raises(UserError) as ei:
-        DaskBackend(standin_spec(), scheduler="tcp://127.0.0.1:9", connect_timeout=1.0,
-                    evaluator=standin_evaluator)
+        DaskBackend(SPEC, scheduler="tcp://127.0.0.1:9", connect_timeout=1.0)
     msg = str(ei.value)
     assert "tcp://127.0.0.1:9" in msg and "\n" not in msg and "backend.scheduler" in msg
 
@@ -175,8 +211,6 @@ def test_bad_backend_arguments(kw, key):
 
 
 def test_bad_spec_refused_before_any_worker_starts():
-    from neuroevo.backends import EvalSpec
-
     spec = EvalSpec(encoding="no-such-encoding", task={"name": "hold"}, seed=0)
     with pytest.raises(UserError, match="no-such-encoding"):
         DaskBackend(spec, workers=1)
