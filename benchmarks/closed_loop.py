@@ -13,9 +13,12 @@ Figures:
 - neuron updates per second = ind-steps x sub-steps x neurons (all 51 neurons:
   input pulse generators and LIF neurons, as a Brian2 network of the same
   neurons counts them) per second; LIF-only updates are printed beside it,
-- the Brian2 figure from ``benchmarks/brian2_network.py`` (run as a subprocess;
-  its last line is a JSON object with ``brian2_neuron_updates_per_s``), and the
-  ratio of ours at 2 threads to it.
+- the Brian2 figure from ``benchmarks/brian2_network.py`` (run as a subprocess
+  with the same population, one episode of ``--duration``, the same networks
+  without the plant; its last line is a JSON object with
+  ``brian2_neuron_updates_per_s``), and the ratio of ours at 2 threads (with
+  the plant) to it.  That script's own network-only kernel rate is reported
+  beside it (``network_only_*``).
 
 Usage::
 
@@ -52,8 +55,8 @@ def _brian2(args) -> dict:
         return json.loads(Path(args.brian2_json).read_text().strip().splitlines()[-1])
     if not script.exists():
         return {"note": f"{script.name} not found"}
-    cmd = [args.brian2_python or sys.executable, str(script), "--pop", str(args.pop),
-           "--duration", str(args.duration)]
+    cmd = [sys.executable, str(script), "--n-pop", str(args.pop), "--duration", str(args.duration),
+           "--brian2-target", args.brian2_target]
     try:
         r = subprocess.run(cmd, capture_output=True, text=True, timeout=args.brian2_timeout)
     except subprocess.TimeoutExpired:
@@ -80,7 +83,8 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--no-brian2", action="store_true", help="skip the Brian2 comparison")
     ap.add_argument("--brian2-json", help="read the Brian2 result from this file instead of running it")
-    ap.add_argument("--brian2-python", help="Python interpreter with brian2 installed (default: this one)")
+    ap.add_argument("--brian2-target", choices=["cpp_standalone", "cython"], default="cpp_standalone",
+                    help="Brian2 code-generation target (default cpp_standalone, 2 OpenMP threads)")
     ap.add_argument("--brian2-timeout", type=float, default=900.0)
     args = ap.parse_args(argv)
 
@@ -146,8 +150,12 @@ def main(argv=None) -> int:
         "neuron_updates_per_s_2t": nu2,
         "lif_updates_per_s_2t": ind_steps * p.substeps * enc.n_post / t2,
         "brian2_neuron_updates_per_s": b_rate,
-        "brian2_target": b.get("brian2_target", b.get("target")),
+        "brian2_target": b.get("brian2_target"),
+        "brian2_threads": b.get("brian2_threads"),
         "speedup_vs_brian2": (nu2 / b_rate) if b_rate else None,
+        "network_only_neuron_updates_per_s_2t": b.get("kernel_neuron_updates_per_s_2t"),
+        "network_only_speedup_vs_brian2": b.get("speedup_vs_brian2"),
+        "brian2_spike_count_rel_diff": b.get("spike_count_rel_diff"),
         "cpu_count": os.cpu_count(),
     }
     if "note" in b:
