@@ -35,7 +35,9 @@ compared with ``target[k]``):
   into it); 0 when the limb never touches it.
 - ``limit`` [-]: fraction of steps where the plant's hard range limit acted.
 - ``diverged`` (bool): theta or omega not finite, ``|omega| >`` :data:`OMEGA_MAX`,
-  or a non-finite membrane potential or synaptic current.  The pair stops
+  theta outside ``[0, pi]`` by more than :data:`RANGE_TOL` (beyond the plant's
+  hard limit), a non-finite afferent drive, or a non-finite membrane potential
+  or synaptic current.  The pair stops
   integrating and gets the worst score: error_rms = overshoot = pi,
   desens = pain = effort = limit = 1, contact = the episode length,
   withdrawal = -pi (spike counts up to the divergence are kept).  No NaN ever
@@ -70,6 +72,8 @@ __all__ = [
 
 #: |omega| above this [rad/s] counts as divergence (the limb's natural speeds are < 100 rad/s).
 OMEGA_MAX = 1.0e4
+#: theta outside [-RANGE_TOL, pi + RANGE_TOL] [rad] is a range violation beyond the hard limit.
+RANGE_TOL = 1.0e-9
 #: A target change larger than this [rad] between two steps starts a new overshoot segment.
 OVERSHOOT_JUMP_RAD = 0.05
 
@@ -217,8 +221,14 @@ def _run_pair(q, n_ep, pj, pmu, pm, theta0, omega0, target, ext, settle,
         plant_step(pj, pmu, pm, js, ms, mo, sens, pulses, ext_e[step])
         th = js[JS_THETA]
         om = js[JS_OMEGA]
-        if not (math.isfinite(th) and math.isfinite(om)) or abs(om) > OMEGA_MAX:
+        if (not (math.isfinite(th) and math.isfinite(om)) or abs(om) > OMEGA_MAX
+                or th < -RANGE_TOL or th > math.pi + RANGE_TOL):
             bad = True
+            break
+        for j in range(n_sens):
+            if not math.isfinite(sens[j]):
+                bad = True
+        if bad:
             break
         # metrics
         dth = th - tg

@@ -145,3 +145,16 @@ def test_shape_mismatch_is_refused():
                                tau_e=5e-3, tau_i=10e-3, t_ref=2e-3)
     with pytest.raises(ValueError, match="motor units"):
         run(net, p, ep)
+
+
+def test_plant_blowup_is_flagged_and_stops_cleanly():
+    p = PlantParams()
+    ep = HoldTask(episodes=2, duration_s=0.5, settle_s=0.1).make_episodes(0, 0, p.dt_s)
+    ext = ep.ext_torque.copy()
+    ext[1, 10:] = np.nan  # episode 1 only: a NaN push makes theta NaN (an inf one is clamped by the hard limit)
+    sc, spk, div, tr = run_closed_loop(wired(p, [0]), *p.kernel_arrays(), ep.theta0, ep.omega0,
+                                       ep.target, ext, ep.settle_steps, record=True)
+    assert div.tolist() == [[False, True]]
+    assert sc["error_rms"][0, 1] == math.pi and sc["error_rms"][0, 0] < math.pi
+    assert all(np.all(np.isfinite(sc[k])) for k in METRIC_NAMES)
+    assert np.all(tr[1, 11:] == 0.0) and np.all(np.isfinite(tr))  # integration stopped at the bad step
