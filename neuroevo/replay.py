@@ -367,7 +367,10 @@ def replay_run(run_dir: str | os.PathLike, generation: int | None = None,
     plots: list = []
     if plots_dir is not None:
         from neuroevo.plots import make_plots
-        plots = make_plots(traces[0], records, plots_dir)
+        try:
+            plots = make_plots(traces[0], records, plots_dir)
+        except OSError as exc:
+            raise UserError(f"{plots_dir}: cannot write the plots ({exc.strerror or exc})") from None
     return ReplayResult(path=out_path, generation=gen, index=index, fitness=replayed,
                         logged_fitness=logged, matches=matches, genes_sha256=sha,
                         n_episodes=episodes.n_episodes, n_steps=episodes.n_steps,

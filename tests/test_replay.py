@@ -293,6 +293,13 @@ def test_replay_run_user_errors(standin_run, tmp_path):
         replay_run(standin_run, generation=9, traced_evaluator=_plant_traced)
     with pytest.raises(UserError, match="not a run folder|no such run folder"):
         replay_run(tmp_path / "nothing", traced_evaluator=_plant_traced)
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(UserError, match="cannot write the plots"):
+        replay_run(standin_run, out=tmp_path / "r.mcap", plots_dir=blocker / "plots",
+                   traced_evaluator=_plant_traced)
+    with pytest.raises(UserError, match="cannot write the replay log"):
+        replay_run(standin_run, out=blocker / "r.mcap", traced_evaluator=_plant_traced)
 
 
 def test_replay_of_a_tiny_real_run(tmp_path):
