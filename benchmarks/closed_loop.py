@@ -74,6 +74,34 @@ def _brian2(args) -> dict:
         return {"note": f"brian2 benchmark's last line is not JSON: {lines[-1][:80]}"}
 
 
+_STARTUP_CODE = """
+import time; t0 = time.perf_counter()
+import numpy as np, genomes, neuroevo
+from neuroevo.tasks import HoldTask
+from plant import PlantParams
+enc = genomes.make_encoding("direct")
+neuroevo.evaluate(enc.random_genomes(np.random.default_rng(0), 2), enc,
+                  HoldTask(episodes=1, duration_s=0.1, settle_s=0.0), PlantParams(), 0, 0)
+print(time.perf_counter() - t0)
+"""
+
+
+def _startup() -> dict:
+    """Seconds from a fresh interpreter to the first evaluation: cold (empty numba cache) and warm."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="neuroevo_numba_") as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        out = {}
+        for key in ("startup_cold_s", "startup_warm_s"):
+            r = subprocess.run([sys.executable, "-c", _STARTUP_CODE], capture_output=True, text=True,
+                               env=env, cwd=str(HERE.parent), timeout=900)
+            if r.returncode != 0:
+                raise RuntimeError(f"startup probe failed: {r.stderr.strip().splitlines()[-1:]}")
+            out[key] = float(r.stdout.strip().splitlines()[-1])
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--pop", type=int, default=1000, help="population size (default 1000)")
@@ -81,6 +109,8 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=5.0, help="episode length [s] (default 5)")
     ap.add_argument("--repeat", type=int, default=1, help="timed repetitions per thread count (best kept)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--startup", action="store_true",
+                    help="also time a fresh process's first evaluation, cold (empty numba cache) and warm")
     ap.add_argument("--no-brian2", action="store_true", help="skip the Brian2 comparison")
     ap.add_argument("--brian2-json", help="read the Brian2 result from this file instead of running it")
     ap.add_argument("--brian2-target", choices=["cpp_standalone", "cython"], default="cpp_standalone",
@@ -134,6 +164,9 @@ def main(argv=None) -> int:
     print(f"mean effort {ref.effort.mean():.3f}, motoneuron spikes per unit-second "
           f"{ref.spikes_per_mu.mean() / args.duration:.1f}, diverged {int(ref.diverged.sum())}")
 
+    startup = _startup() if args.startup else {}
+    for k, v in startup.items():
+        print(f"{k}: {v:.2f} s")
     t2 = res.get(2, res[1])
     nu2 = ind_steps * p.substeps * n_neurons / t2
     b = _brian2(args)
@@ -157,6 +190,7 @@ def main(argv=None) -> int:
         "network_only_speedup_vs_brian2": b.get("speedup_vs_brian2"),
         "brian2_spike_count_rel_diff": b.get("spike_count_rel_diff"),
         "cpu_count": os.cpu_count(),
+        **startup,
     }
     if "note" in b:
         out["brian2_note"] = b["note"]
