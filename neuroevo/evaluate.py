@@ -45,7 +45,7 @@ METRIC_FIELDS = ("error_rms", "overshoot", "spikes_per_mu", "desens", "pain", "e
                  "contact", "withdrawal", "limit", "diverged")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Metrics:
     """Per individual and episode scores of one evaluation (see :mod:`neuroevo.closed_loop`).
 
@@ -63,7 +63,8 @@ class Metrics:
     - ``trace``: ``None`` or ``{row: {name: array}}`` for the rows asked for with
       ``trace_individuals`` (keys: :func:`trace_dict`).
 
-    ``as_dict()`` gives the arrays (no trace); ``from_dict`` inverts it.
+    ``as_dict()`` gives the arrays (no trace); ``from_dict`` inverts it; ``equal(other)``
+    compares every array bit for bit (``==`` is identity: arrays have no single truth value).
     """
 
     error_rms: np.ndarray
