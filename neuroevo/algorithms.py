@@ -69,13 +69,18 @@ class _Base:
         self.score = np.zeros(0)
         self.terms = np.zeros((0, 0))
         self.diverged = np.zeros(0, dtype=np.int64)
+        #: optional ``(k, n_genes)`` genomes that replace the first k initial rows
+        self.seed_genes = None
 
     def _initial(self) -> np.ndarray:
         g = self.random_genomes(_rng(self.cfg.seed, INIT_STREAM), self.n)
-        g = np.ascontiguousarray(g, dtype=np.float64)
+        g = np.array(g, dtype=np.float64)
         if g.shape != (self.n, self.n_genes):
             raise ValueError(f"random_genomes gave shape {g.shape}, expected "
                              f"({self.n}, {self.n_genes})")
+        if self.seed_genes is not None:
+            k = min(self.n, self.seed_genes.shape[0])
+            g[:k] = self.seed_genes[:k]
         return np.clip(g, self.lower, self.upper)
 
     def _set_pop(self, genes, scores, idx=None):
@@ -173,7 +178,9 @@ class CMAES(_Base):
     name = "cmaes"
 
     def __init__(self, *a, **k):
+        seed_genes = k.pop("seed_genes", None)
         super().__init__(*a, **k)
+        self.seed_genes = seed_genes
         self.span = self.upper - self.lower
         centroid = (self._initial()[0] - self.lower) / self.span
         mu = self.alg.mu if self.alg.mu is not None else self.n // 2
@@ -269,10 +276,19 @@ class NSGA2(_Base):
 ALGORITHMS = {"ga": GA, "mu_plus_lambda": MuPlusLambda, "cmaes": CMAES, "nsga2": NSGA2}
 
 
-def make_algorithm(cfg, lower, upper, random_genomes):
-    """The algorithm object of ``cfg.algorithm`` for genes bounded by ``lower``/``upper``."""
+def make_algorithm(cfg, lower, upper, random_genomes, seed_genes=None):
+    """The algorithm object of ``cfg.algorithm`` for genes bounded by ``lower``/``upper``.
+
+    ``seed_genes`` ``(k, n_genes)``: genomes that replace the first k rows of the
+    initial population (CMA-ES: the first is the initial centroid).
+    """
     n_obj = len(cfg.fitness.objective_terms()) if cfg.fitness.mode == "multiobjective" else 1
-    return ALGORITHMS[cfg.algorithm.name](cfg, lower, upper, random_genomes, n_obj)
+    cls = ALGORITHMS[cfg.algorithm.name]
+    if cls is CMAES:
+        return cls(cfg, lower, upper, random_genomes, n_obj, seed_genes=seed_genes)
+    algo = cls(cfg, lower, upper, random_genomes, n_obj)
+    algo.seed_genes = seed_genes
+    return algo
 
 
 # keep linters quiet about re-exported names used by subclasses

@@ -18,6 +18,7 @@ Top-level keys (all optional; the embedded defaults give a small hold run)::
     checkpoint: {interval: 1, keep: 3}
     backend: {name: local, threads: null}   # or {name: dask, scheduler, workers, batch_size}
     output: null                   # run folder; default runs/<name>
+    initial_genomes: null          # genome/population file seeding generation 0 (e.g. a best_genome.json)
 
 Loading (:func:`load_experiment`) uses ``yaml.compose`` / ``yaml.safe_load`` only;
 a validation error is turned into one line
@@ -317,6 +318,9 @@ class ExperimentConfig(_Strict):
     checkpoint: CheckpointConfig = Field(default_factory=CheckpointConfig)
     backend: Backend = Field(default_factory=lambda: LocalBackend(name="local"))
     output: Optional[str] = Field(None, description="run folder (default runs/<name>)")
+    initial_genomes: Optional[str] = Field(
+        None, description="genome or population file (genomes.io) of the experiment's encoding: "
+                          "its genomes replace the first rows of the initial population")
 
     @model_validator(mode="after")
     def _cross_checks(self):
@@ -471,6 +475,8 @@ def _describe(err: dict, kind: str = "name") -> str:
               "less_than_equal": "<="}[t]
         bound = ctx.get({"greater_than": "gt", "greater_than_equal": "ge", "less_than": "lt",
                          "less_than_equal": "le"}[t])
+        if isinstance(bound, float) and bound.is_integer() and abs(bound) < 1e15:
+            bound = int(bound)
         return f"expected a value {op} {bound}, got {inp!r}"
     if t in ("int_type", "int_parsing", "int_from_float"):
         return f"expected an integer, got {inp!r}"

@@ -65,16 +65,18 @@ class Evolution:
     """One evolutionary run over genes bounded by ``lower``/``upper`` ``(n_genes,)``.
 
     ``random_genomes(rng, n) -> (n, n_genes)``; ``evaluate(genes, generation) -> metrics``
-    (named arrays ``(n_batch, n_episodes)``: the ``neuroevo.evaluate`` contract).
+    (named arrays ``(n_batch, n_episodes)``: the ``neuroevo.evaluate`` contract);
+    ``initial_genes`` ``(k, n_genes)``: genomes replacing the first k initial rows.
     """
 
     def __init__(self, cfg: ExperimentConfig, lower, upper, random_genomes: Callable,
-                 evaluate: Callable):
+                 evaluate: Callable, initial_genes: np.ndarray | None = None):
         self.cfg = cfg
         self.lower = np.asarray(lower, dtype=np.float64)
         self.upper = np.asarray(upper, dtype=np.float64)
         self.evaluate = evaluate
-        self.algo = make_algorithm(cfg, self.lower, self.upper, random_genomes)
+        self.algo = make_algorithm(cfg, self.lower, self.upper, random_genomes,
+                                   seed_genes=initial_genes)
         self.py = PyRandom(seeded_py_state(cfg.seed))
         self.generation = -1          # last completed generation
         self.evaluations = 0

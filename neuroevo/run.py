@@ -179,17 +179,32 @@ def write_state(run_dir: pathlib.Path, cfg: ExperimentConfig, evo: Evolution) ->
 
 
 def _write_best(run_dir: pathlib.Path, encoding, evo: Evolution) -> None:
+    """``best_genome.json``: the hall of fame's best, a ``genomes.io`` single-genome file."""
+    from genomes import io as gio
+    gio.save_genome(run_dir / BEST_GENOME, encoding, evo.best_genes,
+                    fitness=[evo.best_fitness],
+                    metadata={"generation": evo.generation, "sha256": genome_sha256(evo.best_genes),
+                              "fitness": "weighted cost (lower is better)"})
+
+
+def _initial_genomes(cfg: ExperimentConfig, encoding):
+    """Genomes of ``cfg.initial_genomes`` ``(k, n_genes)``, or None; refuses another encoding."""
+    if not cfg.initial_genomes:
+        return None
+    from genomes import io as gio
+    path = cfg.initial_genomes
     try:
-        from genomes import io as gio
-    except ImportError:
-        return
-    save = getattr(gio, "save_genome", None) or getattr(gio, "write_genome", None)
-    if save is None:
-        return
-    try:
-        save(run_dir / BEST_GENOME, encoding, evo.best_genes)
-    except TypeError:
-        return
+        rec = gio.load_genome(path)
+        genes = rec.genes[None, :]
+    except gio.GenomeFileError as exc:
+        if "holds kind 'population'" not in str(exc):
+            raise UserError(f"initial_genomes: {exc}") from None
+        rec = gio.load_population(path)
+        genes = rec.genes
+    if rec.encoding != encoding:
+        raise UserError(f"initial_genomes: {path}: genomes of encoding {rec.encoding!r}, "
+                        f"but the experiment uses {encoding!r}")
+    return np.ascontiguousarray(genes, dtype=np.float64)
 
 
 def _writer(run_dir: pathlib.Path, cfg: ExperimentConfig, resume: bool, keep_up_to=None):
@@ -223,9 +238,15 @@ def start_run(cfg: ExperimentConfig, run_dir=None, *, progress: Optional[bool] =
         run_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise UserError(f"{run_dir}: cannot create the run folder ({exc.strerror})") from None
+    try:
+        initial = _initial_genomes(cfg, encoding)
+    except BaseException:
+        backend.close()
+        raise
     _save_config(run_dir, cfg)
     lower, upper = _bounds(encoding)
-    evo = Evolution(cfg, lower, upper, encoding.random_genomes, backend.evaluate)
+    evo = Evolution(cfg, lower, upper, encoding.random_genomes, backend.evaluate,
+                    initial_genes=initial)
     writer = _writer(run_dir, cfg, resume=False) if log else None
     try:
         timings = _loop(run_dir, cfg, evo, backend, writer, progress, on_generation)

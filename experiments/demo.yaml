@@ -1,0 +1,38 @@
+# yaml-language-server: $schema=./schema.json
+#
+# demo: what `make demo` (`neuroevo demo`) runs.
+#
+# Asks: hold the limb at 90 deg (horizontal) against gravity, starting from
+#   90 +/- 20 deg, for 4 s; scored on the RMS angle error after 1 s, plus small
+#   desensitization, effort and pain penalties. Generational GA, population 80,
+#   60 generations, the default direct encoding (6 command, 16 inter, 16 motor
+#   neurons; 1184 genes).
+# Takes: MEASURED_TIME
+# Expect: MEASURED_RESULT
+name: demo
+description: Hold 90 deg against gravity; GA; about two minutes on 2 cores.
+seed: 1
+population: 100
+generations: 150
+task:
+  name: hold
+  target_deg: 90.0
+  theta0_deg: 90.0
+  theta0_jitter_deg: 20.0
+  episodes: 4
+  duration_s: 5.0
+  settle_s: 1.0
+fitness:
+  mode: weighted
+  weights: {error: 1.0, desens: 0.5, effort: 0.01, pain: 0.1}
+algorithm:
+  name: ga
+  selection: {name: tournament, size: 3}
+  crossover: {name: blend, alpha: 0.5}
+  mutation: {name: gaussian, sigma: 0.1, indpb: 0.05}
+  cxpb: 0.7
+  mutpb: 0.9
+  elitism: 2
+checkpoint: {interval: 10, keep: 3}
+backend: {name: local}
+output: runs/demo

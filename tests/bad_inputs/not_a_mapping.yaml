@@ -1,0 +1,3 @@
+# expect: not_a_mapping.yaml:1: (top level): expected a mapping of keys, got list
+- population: 6
+- generations: 2
