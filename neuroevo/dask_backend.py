@@ -160,9 +160,10 @@ class DaskBackend:
                 self._client = Client(scheduler, timeout=connect_timeout, set_as_default=False)
             except (OSError, TimeoutError, ValueError) as exc:
                 reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+                detail = "no answer" if reason.startswith("Timed out") else reason
                 raise UserError(
                     f"backend.scheduler: cannot reach the Dask scheduler at {scheduler} "
-                    f"within {connect_timeout:g} s ({reason})") from None
+                    f"within {connect_timeout:g} s ({detail})") from None
         else:
             if workers is None:
                 workers = max(1, (os.cpu_count() or 1) // self.threads_per_worker)

@@ -214,3 +214,49 @@ def test_bad_spec_refused_before_any_worker_starts():
     spec = EvalSpec(encoding="no-such-encoding", task={"name": "hold"}, seed=0)
     with pytest.raises(UserError, match="no-such-encoding"):
         DaskBackend(spec, workers=1)
+
+
+TINY_RUN = """\
+name: tiny
+seed: 5
+population: 6
+generations: {gens}
+encoding: {{name: direct, params: {{n_cmd: 2, n_inter: 2}}}}
+task: {{name: hold, episodes: 1, duration_s: 0.5, settle_s: 0.2}}
+algorithm: {{name: ga, elitism: 1}}
+checkpoint: {{interval: 1, keep: 3}}
+"""
+
+
+def test_run_and_resume_on_dask_equal_local_run(cluster2, tmp_path):
+    """3 generations locally == 2 generations on dask + resume to 3 on dask."""
+    from neuroevo import checkpoint as ck
+    from neuroevo.config import parse_experiment
+    from neuroevo.run import inspect_run, resume_run, start_run
+
+    local_dir, dask_dir = tmp_path / "local", tmp_path / "dask"
+    start_run(parse_experiment(TINY_RUN.format(gens=3), "tiny.yaml"), local_dir, progress=False)
+    dask_yaml = TINY_RUN.format(gens=2) + f"backend: {{name: dask, scheduler: '{cluster2.scheduler_address}'}}\n"
+    start_run(parse_experiment(dask_yaml, "tiny-dask.yaml"), dask_dir, progress=False)
+    assert inspect_run(dask_dir)["generation"] == 1
+    resume_run(dask_dir, generations=3, progress=False)
+    a, b = inspect_run(local_dir), inspect_run(dask_dir)
+    for key in ("generation", "best_fitness", "best_genome_sha256", "evaluations"):
+        assert a[key] == b[key], key
+    assert a["generation"] == 2
+    assert ck.load_latest(local_dir)[0]["state"]["logbook"] == ck.load_latest(dask_dir)[0]["state"]["logbook"]
+
+
+def test_cli_unreachable_scheduler_exit_2(tmp_path):
+    import subprocess
+    import sys
+
+    exp = tmp_path / "t.yaml"
+    exp.write_text(TINY_RUN.format(gens=1))
+    p = subprocess.run([sys.executable, "-c", "import sys; from neuroevo.cli import main; sys.exit(main())",
+                        "run", str(exp), "--out", str(tmp_path / "run"), "--no-progress",
+                        "--backend", "dask", "--scheduler", "tcp://127.0.0.1:9"],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and "tcp://127.0.0.1:9" in lines[0] and "Traceback" not in p.stderr
