@@ -6,7 +6,7 @@
 - ``fitness_terms.png``: per generation, each fitness term's population mean
   with its min..max band, and the best individual's fitness (from the run log's
   ``read_generations`` records; skipped if there are none);
-- ``angle.png``: joint angle against the target [deg] over the episode;
+- ``angle.png``: joint angle against the target [deg] over the episode(s);
 - ``muscle_forces.png``: both muscles' forces [N];
 - ``spike_raster.png``: motoneuron spikes, one row per motor unit, sorted by
   muscle then type (S, FR, FF), coloured by type;
@@ -18,7 +18,9 @@
   S units start at lower forces than FR, FR lower than FF.
 
 ``trace`` is a normalised episode trace (``neuroevo.episode_trace.episode_trace``)
-or anything it accepts (then pass ``params=`` or a ``dt_s`` in the trace).
+or anything it accepts (then pass ``params=`` or a ``dt_s`` in the trace), or a
+list of them (one per episode): ``angle.png`` then has a panel per episode (up
+to 6) and the other plots show the first episode.
 Each plot also has its own function (``plot_angle(trace, path)``, ...).
 """
 
@@ -91,21 +93,27 @@ def plot_fitness_terms(records: Sequence[dict], path: Path) -> Path | None:
     return _save(fig, path)
 
 
-def plot_angle(trace: dict, path: Path) -> Path:
-    """Joint angle and target [deg] against episode time [s]."""
-    t = trace["time_s"]
-    fig, ax = plt.subplots(figsize=(7, 3.2))
-    ax.plot(t, np.degrees(trace["theta"]), color="k", lw=1.4, label="angle")
-    if np.isfinite(trace["target"]).any():
-        ax.plot(t, np.degrees(trace["target"]), color="#d62728", lw=1.2, ls="--", label="target")
-    if np.any(trace["contact"] > 0):
-        c = trace["contact"] > 0
-        ax.fill_between(t, 0, 180, where=c, color="orange", alpha=0.2, label="contact")
-    ax.set_ylim(0, 180)
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("joint angle [deg]")
-    ax.legend(loc="best", fontsize=8)
-    ax.set_title("joint angle against target")
+def plot_angle(trace: dict | Sequence[dict], path: Path, max_episodes: int = 6) -> Path:
+    """Joint angle and target [deg] against episode time [s]; one panel per episode
+    (up to ``max_episodes``) when given a list of episode traces."""
+    traces = [trace] if isinstance(trace, dict) else list(trace)[:max_episodes]
+    fig, axes = plt.subplots(len(traces), 1, figsize=(7, 2.4 * len(traces) + 0.8), squeeze=False,
+                             sharex=True)
+    for e, (tr, ax) in enumerate(zip(traces, axes[:, 0])):
+        t = tr["time_s"]
+        ax.plot(t, np.degrees(tr["theta"]), color="k", lw=1.4, label="angle")
+        if np.isfinite(tr["target"]).any():
+            ax.plot(t, np.degrees(tr["target"]), color="#d62728", lw=1.2, ls="--", label="target")
+        if np.any(tr["contact"] > 0):
+            ax.fill_between(t, 0, 180, where=tr["contact"] > 0, color="orange", alpha=0.2,
+                            label="contact")
+        ax.set_ylim(0, 180)
+        ax.set_ylabel("angle [deg]")
+        ax.legend(loc="best", fontsize=8)
+        if len(traces) > 1:
+            ax.set_title(f"episode {e}", fontsize=9)
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.suptitle("joint angle against target")
     return _save(fig, path)
 
 
@@ -256,9 +264,11 @@ def make_plots(trace: Any, run_log_records: Sequence[dict] | None, out_dir: str 
     if p is not None:
         written.append(p)
     if trace is not None:
-        tr = trace if isinstance(trace, dict) and "unit_types" in trace and "time_s" in trace \
-            else episode_trace(trace, params=params)
-        written.append(plot_angle(tr, out / "angle.png"))
+        episodes = list(trace) if isinstance(trace, (list, tuple)) else [trace]
+        episodes = [t if isinstance(t, dict) and "unit_types" in t and "time_s" in t
+                    else episode_trace(t, params=params) for t in episodes]
+        tr = episodes[0]
+        written.append(plot_angle(episodes, out / "angle.png"))
         written.append(plot_forces(tr, out / "muscle_forces.png"))
         written.append(plot_raster(tr, out / "spike_raster.png"))
         written.append(plot_c0(tr, out / "c0.png"))

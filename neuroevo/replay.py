@@ -303,7 +303,7 @@ def replay_run(run_dir: str | os.PathLike, generation: int | None = None,
     replayed fitness equals the logged one bit for bit (``ReplayResult.matches``).
 
     ``out``: the MCAP file (default ``RUN_DIR/replay.mcap``); ``plots_dir``: if
-    given, ``neuroevo.plots.make_plots`` of the first episode and the run log.
+    given, ``neuroevo.plots.make_plots`` of the episodes and the run log.
     ``traced_evaluator(spec, genes (1, n), generation, index_offset) -> (metrics,
     trace)`` replaces ``neuroevo.evaluate`` (tests). Bad input (not a run folder,
     no run log, unknown generation) raises ``UserError``.
@@ -368,7 +368,7 @@ def replay_run(run_dir: str | os.PathLike, generation: int | None = None,
     if plots_dir is not None:
         from neuroevo.plots import make_plots
         try:
-            plots = make_plots(traces[0], records, plots_dir)
+            plots = make_plots(traces, records, plots_dir)
         except OSError as exc:
             raise UserError(f"{plots_dir}: cannot write the plots ({exc.strerror or exc})") from None
     return ReplayResult(path=out_path, generation=gen, index=index, fitness=replayed,

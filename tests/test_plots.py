@@ -65,3 +65,9 @@ def test_firing_vs_force_bins():
     assert np.allclose(centres, [0.125, 0.375, 0.625, 0.875])
     assert np.array_equal(prob[:, 0], [1, 1, 1, 1])
     assert np.array_equal(prob[:, 7], [0, 0, 0, 1])
+
+
+def test_angle_plot_of_several_episodes(tmp_path):
+    eps = [synthetic_trace(80, seed=s) for s in range(3)]
+    files = make_plots(eps, None, tmp_path)
+    assert len(files) == 5 and all(p.read_bytes()[:8] == PNG for p in files)

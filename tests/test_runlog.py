@@ -131,8 +131,7 @@ def test_salvage_makes_a_valid_file(tmp_path):
 
 
 _CHILD = textwrap.dedent("""
-    import sys, time
-    import numpy as np
+    import sys
     sys.path.insert(0, {testdir!r})
     from test_runlog import CONFIG, _gen_data
     from neuroevo.runlog import RunLogWriter
@@ -141,31 +140,37 @@ _CHILD = textwrap.dedent("""
     while True:
         w.write_generation(g, *_gen_data(g))
         print(g, flush=True)
+        sys.stdin.readline()  # the parent's go-ahead for the next generation
         g += 1
-        time.sleep(0.002)
 """)
 
 
-def test_sigkill_mid_run_keeps_every_finished_generation(tmp_path):
+@pytest.mark.parametrize("delay_ms", [0.0, 1.0, 3.0])
+def test_sigkill_mid_run_keeps_every_finished_generation(tmp_path, delay_ms):
+    import time
     path = str(tmp_path / "runlog.mcap")
     code = _CHILD.format(testdir=os.path.dirname(__file__), path=path)
-    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    proc = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, text=True)
     try:
         last = -1
-        while last < 25:
+        while last < 12:
             line = proc.stdout.readline()
             assert line, "child died"
             last = int(line)
+            proc.stdin.write("go\n")
+            proc.stdin.flush()
+        time.sleep(delay_ms / 1000.0)  # the child is writing generation last + 1 (or done)
     finally:
         proc.send_signal(signal.SIGKILL)
         proc.wait()
     got = [g["generation"] for g in read_generations(path)]
-    # every generation reported before the kill is there, none is duplicated or missing,
-    # and at most the one being written when the signal came is in doubt
-    assert got == list(range(len(got)))
-    assert last + 1 <= len(got) <= last + 2
+    # every generation finished before the kill is there, none twice; only the one being
+    # written when the signal came (last + 1) may or may not be
+    assert got in (list(range(last + 1)), list(range(last + 2)))
     assert not read_runlog(path).finished
     assert salvage(path) == len(got)
+    assert read_runlog(path).finished
 
 
 def test_resume_drops_generations_after_checkpoint_and_continues(tmp_path):
