@@ -263,6 +263,10 @@ def test_replay_run_reproduces_logged_fitness_bit_for_bit(standin_run, tmp_path)
         # the replayed theta is the plant's, and the target is the episode's
         j0 = c.by_topic(TOPIC_JOINT)[0].data
         assert j0["target_deg"] == pytest.approx(90.0)
+    # deterministic: the same replay again gives the same file, byte for byte
+    again = replay_run(standin_run, generation=2, out=tmp_path / "again.mcap",
+                       traced_evaluator=_plant_traced)
+    assert again.path.read_bytes() == (tmp_path / "g2.mcap").read_bytes()
     # negative control: another global index gives other noise, so another fitness
     from neuroevo.backends import spec_from_config
     from neuroevo.fitness import score_metrics
