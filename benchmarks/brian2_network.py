@@ -25,7 +25,7 @@ first use by this script, or by hand:
 
     python3 -m venv .venv-brian2 && .venv-brian2/bin/pip install brian2 cython "numpy<2.3"
 
-Run: ``.venv/bin/python benchmarks/brian2_network.py [--n-pop 1000]
+Run: ``.venv/bin/python benchmarks/brian2_network.py [--pop 1000]
 [--duration 5] [--brian2-target cpp_standalone|cython] [--no-brian2]``.
 Last line: one JSON object with ``brian2_neuron_updates_per_s``,
 ``kernel_neuron_updates_per_s_1t``, ``kernel_neuron_updates_per_s_2t``,
@@ -48,7 +48,10 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+# run as a script, benchmarks/ is sys.path[0] and benchmarks/plant.py would shadow the plant package
+sys.path[:] = [x for x in sys.path if Path(x or ".").resolve() != HERE]
 BRIAN2_VENV = ROOT / ".venv-brian2"
 BRIAN2_PY = BRIAN2_VENV / "bin" / "python"
 
@@ -92,7 +95,7 @@ def _ensure_brian2_venv() -> None:
 
 
 def run_benchmark(n_pop: int = 1000, duration_s: float = 5.0, brian2_target: str = "cpp_standalone",
-                  with_brian2: bool = True, seed: int = 0) -> dict:
+                  with_brian2: bool = True, seed: int = 0, brian2_threads: int = 2) -> dict:
     """Run both sides and return the figures (see module docstring)."""
     import genomes
 
@@ -127,9 +130,10 @@ def run_benchmark(n_pop: int = 1000, duration_s: float = 5.0, brian2_target: str
                                        -net.dt_n / np.log(net.decay_e), -net.dt_n / np.log(net.decay_i),
                                        net.n_in, net.n_inter, net.n_mu, n_pop]))
             res_path = Path(tmp) / "brian2.json"
-            env = dict(os.environ, OMP_NUM_THREADS="2")
+            env = dict(os.environ, OMP_NUM_THREADS=str(brian2_threads))
             subprocess.run([str(BRIAN2_PY), __file__, "--brian2-worker", str(npz), str(res_path),
-                            "--brian2-target", brian2_target, "--workdir", tmp],
+                            "--brian2-target", brian2_target, "--workdir", tmp,
+                            "--brian2-threads", str(brian2_threads)],
                            check=True, env=env, cwd=tmp)
             b = json.loads(res_path.read_text())
         out.update({
@@ -148,7 +152,7 @@ def run_benchmark(n_pop: int = 1000, duration_s: float = 5.0, brian2_target: str
 
 # ------------------------------------------------------------------ Brian2 side (its own venv)
 
-def _brian2_worker(npz_path: str, res_path: str, target: str, workdir: str) -> None:
+def _brian2_worker(npz_path: str, res_path: str, target: str, workdir: str, threads: int = 2) -> None:
     import brian2 as b2
 
     d = np.load(npz_path, allow_pickle=False)
@@ -159,7 +163,6 @@ def _brian2_worker(npz_path: str, res_path: str, target: str, workdir: str) -> N
     rates = d["rates"]  # (n_steps, n_in), same for every individual
     n_steps = rates.shape[0]
 
-    threads = 2
     if target == "cpp_standalone":
         b2.set_device("cpp_standalone", build_on_run=False, directory=str(Path(workdir) / "standalone"))
         b2.prefs.devices.cpp_standalone.openmp_threads = threads
@@ -246,18 +249,21 @@ def _brian2_worker(npz_path: str, res_path: str, target: str, workdir: str) -> N
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--n-pop", type=int, default=1000)
+    ap.add_argument("--pop", "--n-pop", dest="n_pop", type=int, default=1000, help="population size")
     ap.add_argument("--duration", type=float, default=5.0, help="episode length [s]")
     ap.add_argument("--brian2-target", choices=["cpp_standalone", "cython"], default="cpp_standalone")
+    ap.add_argument("--brian2-threads", type=int, default=2, help="OpenMP threads of cpp_standalone")
     ap.add_argument("--no-brian2", action="store_true")
     ap.add_argument("--brian2-worker", nargs=2, metavar=("NPZ", "OUT"), help=argparse.SUPPRESS)
     ap.add_argument("--workdir", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.brian2_worker:
-        _brian2_worker(a.brian2_worker[0], a.brian2_worker[1], a.brian2_target, a.workdir)
+        _brian2_worker(a.brian2_worker[0], a.brian2_worker[1], a.brian2_target, a.workdir,
+                       a.brian2_threads)
         return 0
     sys.path.insert(0, str(ROOT))
-    res = run_benchmark(a.n_pop, a.duration, a.brian2_target, not a.no_brian2)
+    res = run_benchmark(a.n_pop, a.duration, a.brian2_target, not a.no_brian2,
+                        brian2_threads=a.brian2_threads)
     for k, v in res.items():
         if k.endswith("_per_s"):
             print(f"{k:36s} {v:.3e}", file=sys.stderr)
