@@ -320,12 +320,35 @@ def _closed_loop_kernel(pj, pmu, pm, theta0, omega0, target, ext, settle,
                   scal, spikes_mu, diverged, record, trace)
 
 
+@njit(cache=True, error_model="numpy")
+def _closed_loop_kernel_serial(pj, pmu, pm, theta0, omega0, target, ext, settle,
+                               noise, has_noise, substeps, dt_n,
+                               w, delay, decay_m, bias_term, prop_e, prop_i, theta_n,
+                               decay_e, decay_i, v_reset, n_ref, mn0,
+                               cmd_centers, cmd_width, cmd_rate_max, cmd_rate_base,
+                               js_a, ms_a, mo_a, sens_a, pulses_a,
+                               phase_a, v_a, ie_a, ii_a, refr_a, ring_e_a, ring_i_a, spk_a, inc_a, cmd_a,
+                               scal, spikes_mu, diverged, record, trace):
+    """The serial build of :func:`_closed_loop_kernel` (a plain loop; tests compare the two)."""
+    n_ep = target.shape[0]
+    n_pairs = w.shape[0] * n_ep
+    for q in range(n_pairs):
+        _run_pair(q, n_ep, pj, pmu, pm, theta0, omega0, target, ext, settle,
+                  noise, has_noise, substeps, dt_n,
+                  w, delay, decay_m, bias_term, prop_e, prop_i, theta_n,
+                  decay_e, decay_i, v_reset, n_ref, mn0,
+                  cmd_centers, cmd_width, cmd_rate_max, cmd_rate_base,
+                  js_a, ms_a, mo_a, sens_a, pulses_a,
+                  phase_a, v_a, ie_a, ii_a, refr_a, ring_e_a, ring_i_a, spk_a, inc_a, cmd_a,
+                  scal, spikes_mu, diverged, record, trace)
+
+
 def _c(a, dtype):
     return np.ascontiguousarray(a, dtype=dtype)
 
 
 def run_closed_loop(net, pj, pmu, pm, theta0, omega0, target, ext_torque, settle_steps,
-                    noise=None, *, record=False):
+                    noise=None, *, record=False, parallel=True):
     """Run every network of ``net`` on every episode against the plant.
 
     Parameters
@@ -340,6 +363,7 @@ def run_closed_loop(net, pj, pmu, pm, theta0, omega0, target, ext_torque, settle
         row ``individual * n_ep + episode``.
     record : also return the per-step trace ``(n_pop * n_ep, n_steps, n_cols)``
         (columns: :func:`trace_columns`).
+    parallel : the ``prange`` build (default) or the serial one; both give the same bits.
 
     Returns
     -------
@@ -395,13 +419,14 @@ def run_closed_loop(net, pj, pmu, pm, theta0, omega0, target, ext_torque, settle
     decay_m, bias_term = _c(net.decay_m, np.float64), _c(net.bias_term, np.float64)
     prop_e, prop_i, theta_n = _c(net.prop_e, np.float64), _c(net.prop_i, np.float64), _c(net.theta, np.float64)
     cmd_centers = _c(net.cmd_centers, np.float64)
-    _closed_loop_kernel(pj, pmu, pm, theta0, omega0, target, ext, int(settle_steps),
-                        noise_a, has_noise, int(net.substeps), float(net.dt_n),
-                        w, delay, decay_m, bias_term, prop_e, prop_i, theta_n,
-                        float(net.decay_e), float(net.decay_i), float(net.v_reset), int(net.n_ref),
-                        int(net.mn0), cmd_centers, float(net.cmd_width), float(net.cmd_rate_max),
-                        float(net.cmd_rate_base),
-                        js, ms, mo, sens, pulses, phase, v, i_e, i_i, refr, ring_e, ring_i, spk, inc, cmd,
-                        scal, spikes_mu, diverged, bool(record), trace)
+    kernel = _closed_loop_kernel if parallel else _closed_loop_kernel_serial
+    kernel(pj, pmu, pm, theta0, omega0, target, ext, int(settle_steps),
+           noise_a, has_noise, int(net.substeps), float(net.dt_n),
+           w, delay, decay_m, bias_term, prop_e, prop_i, theta_n,
+           float(net.decay_e), float(net.decay_i), float(net.v_reset), int(net.n_ref),
+           int(net.mn0), cmd_centers, float(net.cmd_width), float(net.cmd_rate_max),
+           float(net.cmd_rate_base),
+           js, ms, mo, sens, pulses, phase, v, i_e, i_i, refr, ring_e, ring_i, spk, inc, cmd,
+           scal, spikes_mu, diverged, bool(record), trace)
     scalars = {name: np.ascontiguousarray(scal[:, :, i]) for i, name in enumerate(METRIC_NAMES)}
     return scalars, spikes_mu, diverged, (trace if record else None)

@@ -158,3 +158,20 @@ def test_plant_blowup_is_flagged_and_stops_cleanly():
     assert sc["error_rms"][0, 1] == math.pi and sc["error_rms"][0, 0] < math.pi
     assert all(np.all(np.isfinite(sc[k])) for k in METRIC_NAMES)
     assert np.all(tr[1, 11:] == 0.0) and np.all(np.isfinite(tr))  # integration stopped at the bad step
+
+
+def test_serial_and_parallel_builds_agree_bitwise():
+    # guards the numba parallel traps (dropped writes through NamedTuple fields in prange)
+    import genomes
+
+    enc = genomes.make_encoding("direct")
+    net = enc.decode(enc.random_genomes(np.random.default_rng(8), 3))
+    p = PlantParams()
+    ep = HoldTask(episodes=2, duration_s=0.5, settle_s=0.1).make_episodes(4, 0, p.dt_s)
+    noise = 0.2 * np.random.default_rng(1).standard_normal((6, ep.n_steps, net.n_in))
+    a = run(net, p, ep, noise=noise, record=True, parallel=True)
+    b = run(net, p, ep, noise=noise, record=True, parallel=False)
+    for k in METRIC_NAMES:
+        assert np.array_equal(a[0][k], b[0][k]), k
+    assert np.array_equal(a[1], b[1]) and np.array_equal(a[2], b[2]) and np.array_equal(a[3], b[3])
+    assert a[1].sum() > 0
