@@ -31,10 +31,15 @@ import platform
 import sys
 import time
 
-import numpy as np
+# benchmarks/plant.py would shadow the ``plant`` package (here and in the Dask
+# worker processes, which inherit sys.path): drop this script's folder.
+_HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path[:] = [p for p in sys.path if os.path.abspath(p or os.curdir) != _HERE]
 
-from neuroevo.backends import EvalSpec, LocalBackend, built_objects
-from neuroevo.dask_backend import DaskBackend
+import numpy as np  # noqa: E402
+
+from neuroevo.backends import EvalSpec, LocalBackend, built_objects  # noqa: E402
+from neuroevo.dask_backend import DaskBackend  # noqa: E402
 
 
 def _time_generation(backend, genes: np.ndarray, repeat: int) -> tuple[float, object]:
