@@ -194,8 +194,11 @@ def _normalise_best(gen: int, best: Mapping[str, Any]) -> dict:
     if isinstance(fit, (list, tuple, np.ndarray)):
         fit = np.asarray(fit, dtype=np.float64)
         msg["fitness"] = fit if fit.ndim else float(fit)
+    if not np.all(np.isfinite(genes)):
+        raise ValueError(f"run log best of generation {gen}: genes are not all finite")
     msg = to_jsonable(msg)
-    errors = sorted(_BEST_VALIDATOR.iter_errors(msg), key=str)
+    # the genes (checked above) are left out of the schema check: it costs ~40 us per gene
+    errors = sorted(_BEST_VALIDATOR.iter_errors({**msg, "genes": []}), key=str)
     if errors:
         raise ValueError(f"run log best of generation {gen}: {errors[0].message}")
     return msg
