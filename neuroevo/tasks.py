@@ -272,7 +272,10 @@ class PerturbTask(TaskBase):
     onset shifted by a uniform draw in ``[0, timing_jitter_s]``; each lasts
     ``pulse_duration_s`` with amplitude ``pulse_amplitude_nm`` times a uniform
     factor in ``[1 - amplitude_jitter, 1 + amplitude_jitter]``, its sign random
-    (``random_sign``) or counterclockwise (positive, toward pi).
+    (``random_sign``) or counterclockwise (positive, toward pi).  The default
+    0.01 N m is a quarter of the default limb's peak weight torque (0.040 N m)
+    and 6 % of one muscle's peak torque (0.158 N m): a push the controller can
+    resist.
     """
 
     name: Literal["perturb"] = "perturb"
