@@ -27,7 +27,9 @@ parallel launches).  The encoding, task and plant parameters are rebuilt from
 the spec once per worker process (:func:`neuroevo.backends.built_objects`),
 and the first :meth:`DaskBackend.evaluate` warms every worker once with a
 one-individual evaluation, so numba compiles (or loads its on-disk cache)
-once per worker before the real batches are sent.
+once per worker before the real batches are sent.  The warm-up also checks
+that each worker runs the same result-deciding sources as the client
+(``neuroevo.checkpoint.code_version``) and refuses a worker that does not.
 
 Fault tolerance: batches are submitted as futures with ``retries``; a worker
 that dies mid-generation loses its running and queued batches, which the
@@ -97,8 +99,18 @@ def _run_batch(evaluator: Evaluator, spec_d: dict, genes: np.ndarray, generation
     return (dict if isinstance(m, dict) else type(m)), d
 
 
-def _worker_pid() -> int:
-    return os.getpid()
+def _code_version() -> str:
+    """sha256 of the result-deciding sources (``neuroevo.checkpoint.code_version``)."""
+    from neuroevo.checkpoint import code_version
+
+    return code_version()["sha256"]
+
+
+def _warm_batch(evaluator: Evaluator, spec_d: dict, genes: np.ndarray, generation: int,
+                index_offset: int, threads: int | None) -> str:
+    """Worker task of :meth:`DaskBackend.warm`: one small evaluation; returns the code version."""
+    _run_batch(evaluator, spec_d, genes, generation, index_offset, threads)
+    return _code_version()
 
 
 def _check_positive_int(value: Any, key: str, allow_none: bool = True) -> int | None:
@@ -203,9 +215,9 @@ class DaskBackend:
             raise UserError(f"backend: no Dask worker joined {where} within {self.worker_timeout:g} s") from None
         return self.worker_addresses()
 
-    def _submit(self, genes: np.ndarray, generation: int, i: int, tag: str, **kw):
+    def _submit(self, genes: np.ndarray, generation: int, i: int, tag: str, fn=_run_batch, **kw):
         return self._client.submit(
-            _run_batch, self.evaluator, self._spec_d, genes, int(generation), int(i), None,
+            fn, self.evaluator, self._spec_d, genes, int(generation), int(i), None,
             key=f"neuroevo-{tag}-g{int(generation)}-i{int(i)}-{uuid.uuid4().hex[:12]}",
             pure=False, retries=self.retries, **kw)
 
@@ -220,8 +232,16 @@ class DaskBackend:
         addrs = [a for a in self._wait_workers() if a not in self._warmed]
         if not addrs:
             return
-        futs = [self._submit(row, generation, 0, "warm", workers=[a], allow_other_workers=True) for a in addrs]
-        self._client.gather(futs)
+        futs = [self._submit(row, generation, 0, "warm", fn=_warm_batch, workers=[a], allow_other_workers=True)
+                for a in addrs]
+        versions = self._client.gather(futs)
+        here = _code_version()
+        for a, v in zip(addrs, versions):
+            if v != here:
+                raise UserError(
+                    f"backend: the Dask worker at {a} runs other neuroevo sources (code version "
+                    f"{v[:12]}, here {here[:12]}): its results would not match a local run; "
+                    "install the same code on every worker")
         self._warmed.update(addrs)
 
     # ------------------------------------------------------------------ API

@@ -260,3 +260,14 @@ def test_cli_unreachable_scheduler_exit_2(tmp_path):
     assert p.returncode == 2, p.stderr
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and "tcp://127.0.0.1:9" in lines[0] and "Traceback" not in p.stderr
+
+
+def test_worker_with_other_code_is_refused(cluster2, monkeypatch):
+    """Pretend the client's sources differ from the workers': the warm-up refuses them."""
+    import neuroevo.dask_backend as db
+
+    monkeypatch.setattr(db, "_code_version", lambda: "0" * 64)
+    with DaskBackend(SPEC, scheduler=cluster2.scheduler_address) as be:
+        with pytest.raises(UserError, match="other neuroevo sources") as ei:
+            be.evaluate(_genes(2, seed=0), 0)
+    assert "\n" not in str(ei.value)
