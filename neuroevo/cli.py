@@ -120,6 +120,10 @@ def cmd_replay(args) -> int:
     if result is not None:
         desc = getattr(result, "summary", None)
         print(desc() if callable(desc) else f"replay: {getattr(result, 'path', result)}")
+        if getattr(result, "matches", True) is False:
+            print(f"error: replayed fitness {result.fitness!r} differs from the logged "
+                  f"{result.logged_fitness!r}", file=sys.stderr)
+            return 1
     return 0
 
 

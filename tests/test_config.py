@@ -88,5 +88,6 @@ def test_overrides_and_hash():
 
 
 def test_committed_schema_is_current():
+    """(also in test_experiments; regenerate with `neuroevo schema --out experiments/schema.json`)"""
     committed = json.loads((ROOT / "experiments" / "schema.json").read_text())
     assert committed == json.loads(json.dumps(experiment_json_schema()))

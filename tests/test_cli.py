@@ -1,0 +1,127 @@
+"""The `neuroevo` command line on the real kernel (tiny runs)."""
+import hashlib
+import json
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from neuroevo.cli import build_parser, main
+from neuroevo.config import experiment_json_schema
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+TINY = """\
+name: tiny
+seed: 4
+population: 6
+generations: 3
+encoding: {name: direct, params: {n_cmd: 2, n_inter: 2}}
+task: {name: hold, episodes: 1, duration_s: 0.5, settle_s: 0.2}
+"""
+
+SUBCOMMANDS = ["run", "resume", "replay", "validate", "inspect", "schema", "bench", "demo"]
+
+
+@pytest.mark.parametrize("sub", [None] + SUBCOMMANDS)
+def test_help_everywhere(capsys, sub):
+    with pytest.raises(SystemExit) as ei:
+        main(([sub] if sub else []) + ["--help"])
+    assert ei.value.code == 0
+    assert "usage:" in capsys.readouterr().out
+
+
+def test_schema_prints_the_json_schema(capsys):
+    assert main(["schema"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out == json.loads(json.dumps(experiment_json_schema()))
+    assert "algorithm" in out["properties"]
+
+
+def _inspect(capsys, run_dir):
+    assert main(["inspect", str(run_dir), "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_run_inspect_resume_replay(capsys, tmp_path):
+    exp = tmp_path / "tiny.yaml"
+    exp.write_text(TINY)
+    out = tmp_path / "run"
+    assert main(["run", str(exp), "--out", str(out), "--generations", "2", "--no-progress"]) == 0
+    assert "generation 1" in capsys.readouterr().out
+    info = _inspect(capsys, out)
+    assert info["generation"] == 1 and info["evaluations"] == 12
+    for k in ("best_fitness", "best_genome_sha256"):
+        assert k in info
+    # best_genome.json holds the genome inspect names
+    from genomes import io as gio
+    rec = gio.load_genome(out / "best_genome.json")
+    assert hashlib.sha256(rec.genes.astype("<f8").tobytes()).hexdigest() == info["best_genome_sha256"]
+    # resolved config saved beside the run, with relative paths only
+    resolved = json.loads((out / "config.resolved.json").read_text())
+    assert resolved["population"] == 6 and resolved["output"] is None
+    assert (out / "config.resolved.yaml").is_file()
+    assert main(["resume", str(out), "--generations", "3", "--no-progress"]) == 0
+    capsys.readouterr()
+    info2 = _inspect(capsys, out)
+    assert info2["generation"] == 2 and info2["evaluations"] == 18
+    assert info2["best_fitness"] <= info["best_fitness"]
+    # the same experiment straight to 3 generations gives the same bits
+    assert main(["run", str(exp), "--out", str(tmp_path / "straight"), "--no-progress"]) == 0
+    capsys.readouterr()
+    info3 = _inspect(capsys, tmp_path / "straight")
+    assert info3["best_genome_sha256"] == info2["best_genome_sha256"]
+    assert info3["best_fitness"] == info2["best_fitness"]
+    # replay: the subcommand is wired to neuroevo.replay.replay_run
+    code = main(["replay", str(out), "--out", str(tmp_path / "r.mcap")])
+    assert code == 0, capsys.readouterr().err
+    assert (tmp_path / "r.mcap").stat().st_size > 0
+
+
+def test_run_flags_override(capsys, tmp_path):
+    exp = tmp_path / "tiny.yaml"
+    exp.write_text(TINY)
+    out = tmp_path / "run"
+    assert main(["run", str(exp), "--out", str(out), "--generations", "1", "--seed", "9",
+                 "--backend", "local", "--threads", "1", "--set", "population=4",
+                 "--no-progress"]) == 0
+    capsys.readouterr()
+    resolved = json.loads((out / "config.resolved.json").read_text())
+    assert resolved["seed"] == 9 and resolved["population"] == 4
+    assert resolved["backend"] == {"name": "local", "threads": 1}
+    assert _inspect(capsys, out)["evaluations"] == 4
+
+
+def test_validate_prints_resolved(capsys, tmp_path):
+    exp = tmp_path / "tiny.yaml"
+    exp.write_text(TINY)
+    assert main(["validate", str(exp)]) == 0
+    assert capsys.readouterr().out.startswith("ok: ")
+    assert main(["validate", str(exp), "--print"]) == 0
+    import yaml
+    d = yaml.safe_load(capsys.readouterr().out)
+    assert d["algorithm"]["mutation"]["name"] == "gaussian"      # defaults filled in
+
+
+def test_internal_error_is_not_swallowed(monkeypatch, tmp_path):
+    """Anything but a UserError propagates (traceback, exit status 1 from the console script)."""
+    import neuroevo.run as run
+    def boom(*a, **k):
+        raise RuntimeError("internal")
+    monkeypatch.setattr(run, "start_run", boom)
+    exp = tmp_path / "tiny.yaml"
+    exp.write_text(TINY)
+    with pytest.raises(RuntimeError):
+        main(["run", str(exp), "--out", str(tmp_path / "r")])
+
+
+def test_console_script_progress_quiet_when_not_a_terminal(tmp_path):
+    exp = tmp_path / "tiny.yaml"
+    exp.write_text(TINY)
+    r = subprocess.run([sys.executable, "-m", "neuroevo.cli", "run", str(exp), "--out",
+                        str(tmp_path / "run"), "--generations", "1"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert r.stderr == ""          # no progress bar: stderr is a pipe
