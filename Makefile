@@ -29,6 +29,7 @@ demo: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/plant.py
+	$(VENV)/bin/neuroevo bench
 
 clean:
 	rm -rf $(VENV) runs build *.egg-info
