@@ -172,3 +172,24 @@ def test_run_network_rejects_bad_shapes():
         run_network(net, np.zeros((1, 10, N_IN + 1)))
     with pytest.raises(ValueError, match="noise"):
         run_network(net, np.zeros((1, 10, N_IN)), np.zeros((1, 9, N_IN)))
+
+
+@pytest.mark.slow
+def test_same_network_in_brian2_fires_the_same_spike_counts():
+    # Reference: Brian2 (cpp_standalone, its own venv .venv-brian2, see
+    # benchmarks/brian2_network.py) simulates the same arrays with its exact
+    # integrator.  Rounding differs, so recurrent networks may diverge late in
+    # a run; acceptance: total LIF spike counts within 1 % (seen: 7e-5 at 1000 x 5 s).
+    import importlib.util
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    if not (root / ".venv-brian2" / "bin" / "python").exists():
+        pytest.skip("no .venv-brian2 (create it as benchmarks/brian2_network.py says)")
+    spec = importlib.util.spec_from_file_location("brian2_network", root / "benchmarks" / "brian2_network.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    res = mod.run_benchmark(n_pop=4, duration_s=1.0, brian2_target="cpp_standalone", brian2_threads=1)
+    assert res["kernel_lif_spikes_total"] > 1000
+    assert res["spike_count_rel_diff"] <= 0.01
+    assert abs(res["brian2_spikes_total"] - res["kernel_spikes_total"]) <= 0.01 * res["kernel_spikes_total"]
