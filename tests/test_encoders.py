@@ -75,3 +75,15 @@ def test_noise_streams_keyed_and_deterministic():
         assert not np.array_equal(a, draw_encoder_noise(*other, 50, 19, 0.2))
     assert 0.15 < a.std() < 0.25
     assert not draw_encoder_noise(1, 2, 3, 0, 50, 19, 0.0).any()
+
+
+def test_counts_property_any_rate_window_phase():
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    @settings(max_examples=200, deadline=None)
+    @given(st.floats(0.0, 999.0), st.integers(1, 3000), st.floats(0.0, 0.999999))
+    def prop(rate, n, phase0):
+        assert abs(_count(rate, 1e-3, n, phase0) - rate * n * 1e-3) <= 1.0
+
+    prop()

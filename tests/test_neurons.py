@@ -193,3 +193,55 @@ def test_same_network_in_brian2_fires_the_same_spike_counts():
     assert res["kernel_lif_spikes_total"] > 1000
     assert res["spike_count_rel_diff"] <= 0.01
     assert abs(res["brian2_spikes_total"] - res["kernel_spikes_total"]) <= 0.01 * res["kernel_spikes_total"]
+
+
+def test_documented_closed_loop_pattern_equals_run_network():
+    # docs/controllers.md: per plant step command_rates -> encoder_increments ->
+    # substeps x (network_substep, or_motor_pulses); the same as run_network
+    from numba import njit
+
+    from genomes import alloc_state, make_encoding
+    from genomes.encoders import command_rates, command_rates_np, encoder_increments
+    from genomes.network import network_reset, network_substep, or_motor_pulses
+
+    @njit(cache=False)
+    def loop(targets, sens, net_rows, st_rows, scal, pulses_out):
+        (w, delay, decay_m, bias_term, prop_e, prop_i, theta, centers) = net_rows
+        (phase, v, i_e, i_i, refr, ring_e, ring_i, spk, inc, cmd) = st_rows
+        (decay_e, decay_i, v_reset, width, rmax, rbase, dt_n) = scal
+        n_ref, substeps, mn0 = 2, 10, w.shape[0]
+        network_reset(phase, v, i_e, i_i, refr, ring_e, ring_i, spk, v_reset)
+        noise = np.zeros(inc.shape[0])
+        t = 0
+        for step in range(targets.shape[0]):
+            command_rates(targets[step], centers, width, rmax, rbase, cmd)
+            encoder_increments(sens[step], cmd, dt_n, noise, inc)
+            pulses = pulses_out[step]
+            pulses[:] = 0
+            for s in range(substeps):
+                network_substep(t, inc, phase, v, i_e, i_i, refr, ring_e, ring_i, spk,
+                                w, delay, decay_m, bias_term, prop_e, prop_i, theta,
+                                decay_e, decay_i, v_reset, n_ref)
+                or_motor_pulses(spk, mn0, pulses)
+                t += 1
+
+    enc = make_encoding("direct", n_inter=6, n_cmd=4)
+    net = enc.decode(enc.random_genomes(np.random.default_rng(11), 1))
+    assert net.n_ref == 2 and net.substeps == 10
+    n_steps = 80
+    rng = np.random.default_rng(1)
+    targets = np.linspace(0.2, 2.9, n_steps)
+    sens = rng.uniform(0, 150, (n_steps, 13))
+    st = alloc_state(net, 1)
+    pulses = np.zeros((n_steps, net.n_mu), dtype=np.uint8)
+    k = 0
+    loop(targets, sens,
+         (net.w[k], net.delay[k], net.decay_m[k], net.bias_term[k], net.prop_e[k], net.prop_i[k],
+          net.theta[k], net.cmd_centers),
+         tuple(x[0] for x in st),
+         (net.decay_e, net.decay_i, net.v_reset, net.cmd_width, net.cmd_rate_max, net.cmd_rate_base,
+          net.dt_n), pulses)
+    cmd = command_rates_np(targets, net.cmd_centers, net.cmd_width, net.cmd_rate_max, net.cmd_rate_base)
+    ref = run_network(net, np.concatenate([sens, cmd], axis=1)[None])
+    assert ref.pulses[0].sum() > 0
+    assert np.array_equal(ref.pulses[0], pulses)
