@@ -221,12 +221,13 @@ def check_genes(genes: Any) -> np.ndarray:
     return g
 
 
-def auto_batch_count(n_pop: int, n_workers: int, per_worker: int = 2) -> int:
+def auto_batch_count(n_pop: int, n_workers: int, per_worker: int = 4) -> int:
     """Number of batches for ``n_pop`` individuals on ``n_workers`` workers.
 
-    ``per_worker`` batches per worker (default 2: enough for the scheduler to
-    balance a slow or lost worker, few enough that the per-task overhead stays
-    small), never more batches than individuals.
+    ``per_worker`` batches per worker (default 4: enough for the scheduler to
+    balance batches of unequal cost (diverged episodes end early) and a slow or
+    lost worker, few enough that the per-task overhead, a few ms, stays
+    negligible), never more batches than individuals.
     """
     return max(1, min(int(n_pop), int(n_workers) * int(per_worker)))
 

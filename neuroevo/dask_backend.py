@@ -145,7 +145,7 @@ class DaskBackend:
     def __init__(self, spec: EvalSpec, scheduler: str | None = None, workers: int | None = None,
                  batch_size: int | None = None, threads_per_worker: int = 1, *,
                  evaluator: Evaluator | None = None, connect_timeout: float = 5.0,
-                 worker_timeout: float = 120.0, retries: int = 2, batches_per_worker: int = 2):
+                 worker_timeout: float = 120.0, retries: int = 2, batches_per_worker: int = 4):
         from distributed import Client, LocalCluster
 
         self.spec = spec
@@ -182,7 +182,7 @@ class DaskBackend:
             n = _check_positive_int(workers, "workers", allow_none=False)
             self._cluster = LocalCluster(n_workers=n, threads_per_worker=self.threads_per_worker,
                                          processes=True, dashboard_address=":0",
-                                         silence_logs=logging.ERROR)
+                                         silence_logs=logging.CRITICAL)
             try:
                 self._client = Client(self._cluster, set_as_default=False)
             except BaseException:

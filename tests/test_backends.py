@@ -151,9 +151,10 @@ def test_batch_ranges_refuse_bad_arguments():
 
 
 def test_auto_batch_count():
-    assert auto_batch_count(2000, 2) == 4
+    assert auto_batch_count(2000, 2) == 8
     assert auto_batch_count(2000, 2, per_worker=3) == 6
     assert auto_batch_count(3, 4) == 3  # never more batches than individuals
+    assert auto_batch_count(2000, 2, per_worker=2) == 4
     assert auto_batch_count(10, 0) == 1
 
 

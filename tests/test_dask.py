@@ -120,7 +120,8 @@ def test_dask_equals_local_any_batch_split(cluster2):
     local = _local(g, 3)
     assert not local.diverged.all()
     for bs in (None, 1, 3, 8):
-        with DaskBackend(SPEC, scheduler=cluster2.scheduler_address, batch_size=bs) as be:
+        with DaskBackend(SPEC, scheduler=cluster2.scheduler_address, batch_size=bs,
+                         batches_per_worker=2) as be:
             if bs is None:
                 assert be.batches(8) == [(0, 2), (2, 4), (4, 6), (6, 8)]  # 2 per worker
             got = be.evaluate(g, 3)
