@@ -91,14 +91,18 @@ def _workload(params: PlantParams, n_pop: int, n_steps: int, rate_hz: float, see
 
 
 def _best_time(fn, repeat: int):
-    """Minimum wall time [s] of ``repeat`` calls of ``fn`` and the last result."""
+    """Minimum wall time and minimum process CPU time [s] of ``repeat`` calls of
+    ``fn``, and the last result.  (CPU time sums all threads of the process.)"""
     best = float("inf")
+    best_cpu = float("inf")
     out = None
     for _ in range(repeat):
+        c0 = time.process_time()
         t0 = time.perf_counter()
         out = fn()
         best = min(best, time.perf_counter() - t0)
-    return best, out
+        best_cpu = min(best_cpu, time.process_time() - c0)
+    return best, best_cpu, out
 
 
 def _compile_times() -> dict:
@@ -139,6 +143,7 @@ def main(argv=None) -> int:
               file=sys.stderr)
         return 2
 
+    load_start = os.getloadavg()[0]
     params = PlantParams()
     n_mu = params.n_mu
     mix = [params.mix(1), params.mix(2)]  # muscles are numbered 1, 2 here
@@ -174,13 +179,15 @@ def main(argv=None) -> int:
             tag = "" if rec else "_norec"
             for nt in (1, 2):
                 numba.set_num_threads(min(nt, numba.config.NUMBA_NUM_THREADS))
-                t, tr = _best_time(lambda: simulate_batch(params, pulses, theta0, record_units=rec),
-                                   args.repeat)
+                t, c, tr = _best_time(
+                    lambda: simulate_batch(params, pulses, theta0, record_units=rec), args.repeat)
                 result[f"numba_{nt}t{tag}_s"] = t
+                result[f"numba_{nt}t{tag}_cpu_s"] = c
                 result[f"mu_steps_per_s_{nt}t{tag}"] = mu_steps / t
-                trajs[(rec, nt)] = tr
-                print(f"numba simulate_batch, {nt} thread(s), record_units={rec}: {t:.3f} s, "
-                      f"{mu_steps / t / 1e6:.1f} M MU-steps/s")
+                trajs[(rec, nt)] = tr if rec else tr.theta  # keep memory down
+                print(f"numba simulate_batch, {nt} thread(s), record_units={rec}: {t:.3f} s wall "
+                      f"({c:.3f} s CPU), {mu_steps / t / 1e6:.1f} M MU-steps/s"
+                      + (f" ({mu_steps / c / 1e6:.1f} M per CPU-second)" if nt == 1 else ""))
     finally:
         numba.set_num_threads(threads_before)
     result["threads_available"] = int(numba.config.NUMBA_NUM_THREADS)
@@ -188,17 +195,19 @@ def main(argv=None) -> int:
     result["identical_1t_2t"] = bool(
         np.array_equal(a.theta, b.theta) and np.array_equal(a.force, b.force)
         and np.array_equal(a.t_sec, b.t_sec) and np.array_equal(a.sensory, b.sensory)
-        and np.array_equal(trajs[(False, 1)].theta, a.theta))
+        and np.array_equal(trajs[(False, 1)], a.theta) and np.array_equal(trajs[(False, 2)], a.theta))
 
     np_mu_steps = args.pop * n_np * n_mu
-    t_np, out_np = _best_time(
+    t_np, c_np, out_np = _best_time(
         lambda: simulate_batch_numpy(params, pulses[:, :n_np], theta0, record_units=True),
         args.repeat)
     result["numpy_steps"] = n_np
     result["numpy_s"] = t_np
+    result["numpy_cpu_s"] = c_np
     result["numpy_mu_steps_per_s"] = np_mu_steps / t_np
-    print(f"numpy simulate_batch_numpy, 1 thread, record_units=True, {n_np} steps: {t_np:.3f} s, "
-          f"{np_mu_steps / t_np / 1e6:.2f} M MU-steps/s")
+    print(f"numpy simulate_batch_numpy, 1 thread, record_units=True, {n_np} steps: {t_np:.3f} s wall "
+          f"({c_np:.3f} s CPU), {np_mu_steps / t_np / 1e6:.2f} M MU-steps/s "
+          f"({np_mu_steps / c_np / 1e6:.2f} M per CPU-second)")
     ref = a.theta[:, :n_np]
     result["numpy_vs_numba_max_rel_theta"] = float(np.max(np.abs(out_np["theta"] - ref)
                                                           / np.maximum(np.abs(ref), 1e-300)))
@@ -211,6 +220,13 @@ def main(argv=None) -> int:
     result["scaling_2t"] = result["mu_steps_per_s_2t"] / r1
     result["speedup_vs_numpy_1t_norec"] = result["mu_steps_per_s_1t_norec"] / result["numpy_mu_steps_per_s"]
     result["scaling_2t_norec"] = result["mu_steps_per_s_2t_norec"] / result["mu_steps_per_s_1t_norec"]
+    # per CPU-second of the process (less sensitive to other load on a shared machine)
+    result["cpu_mu_steps_per_s_1t"] = mu_steps / result["numba_1t_cpu_s"]
+    result["cpu_mu_steps_per_s_1t_norec"] = mu_steps / result["numba_1t_norec_cpu_s"]
+    result["numpy_cpu_mu_steps_per_s"] = np_mu_steps / c_np
+    result["speedup_vs_numpy_1t_cpu"] = result["cpu_mu_steps_per_s_1t"] / result["numpy_cpu_mu_steps_per_s"]
+    result["load_average_start"] = load_start
+    result["load_average_end"] = os.getloadavg()[0]
     result["targets"] = {"mu_steps_per_s_per_core": 25e6, "speedup_vs_numpy_1t": 5.0, "scaling_2t": 1.8}
     print(f"speed-up numba 1t / numpy: {result['speedup_vs_numpy_1t']:.1f}x "
           f"(record_units=False: {result['speedup_vs_numpy_1t_norec']:.1f}x); "
@@ -218,6 +234,9 @@ def main(argv=None) -> int:
           f"(record_units=False: {result['scaling_2t_norec']:.2f}x); "
           f"1t and 2t identical: {result['identical_1t_2t']}; "
           f"numpy vs numba over {n_np} steps: theta max rel {result['numpy_vs_numba_max_rel_theta']:.1e}")
+    print(f"per CPU-second: numba 1t {result['cpu_mu_steps_per_s_1t'] / 1e6:.1f} M "
+          f"(record_units=False {result['cpu_mu_steps_per_s_1t_norec'] / 1e6:.1f} M), numpy "
+          f"{result['numpy_cpu_mu_steps_per_s'] / 1e6:.2f} M, ratio {result['speedup_vs_numpy_1t_cpu']:.1f}x")
     print(f"targets: >= 25 M MU-steps/s per core, >= 5x numpy at 1 thread, 2-thread scaling >= 1.8x; "
           f"load average now {os.getloadavg()[0]:.2f}")
     print(json.dumps(result))
