@@ -151,8 +151,17 @@ def _write_atomic(path: Path, text: str) -> None:
         pass
 
 
+def _json_default(x):
+    """NumPy scalars and arrays in metadata become plain JSON values."""
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    raise TypeError(f"metadata value of type {type(x).__name__} is not JSON-serialisable")
+
+
 def _dump(d: dict) -> str:
-    return json.dumps(d, allow_nan=False, indent=1) + "\n"
+    return json.dumps(d, allow_nan=False, indent=1, default=_json_default) + "\n"
 
 
 def save_genome(path, encoding, genes, fitness=None, metadata=None) -> Path:

@@ -151,3 +151,13 @@ def test_population_refusals(tmp_path):
     p, d = _good(tmp_path, "single")
     with pytest.raises(GenomeFileError, match="holds kind 'single'"):
         load_population(p)
+
+
+def test_metadata_numpy_values_and_rewrite_is_atomic(tmp_path):
+    enc = make_encoding("direct", n_inter=2)
+    g = enc.random_genomes(np.random.default_rng(0), 1)[0]
+    p = save_genome(tmp_path / "g.json", enc, g, metadata={"generation": np.int64(4), "v": np.arange(2)})
+    assert load_genome(p).metadata == {"generation": 4, "v": [0, 1]}
+    save_genome(p, enc, g * 0.5)  # overwrite in place: no temp files left behind
+    assert [x.name for x in tmp_path.iterdir()] == ["g.json"]
+    assert load_genome(p).genes.tobytes() == (g * 0.5).tobytes()
