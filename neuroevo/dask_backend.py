@@ -244,6 +244,19 @@ class DaskBackend:
                     "install the same code on every worker")
         self._warmed.update(addrs)
 
+    def _checked(self, genes: np.ndarray) -> np.ndarray:
+        """``genes`` checked here, so a bad population is one UserError, not retried batches."""
+        g = check_genes(genes)
+        if self.evaluator is default_evaluator:
+            n_genes = int(built_objects(self.spec)[0].n_genes)
+            if g.shape[1] != n_genes:
+                raise UserError(f"genomes: shape {g.shape}, expected (n_pop, {n_genes}) for "
+                                f"encoding {self.spec.encoding!r}")
+        bad = ~np.isfinite(g).all(axis=1)
+        if bad.any():
+            raise UserError(f"genomes: rows {np.nonzero(bad)[0][:5].tolist()} contain NaN or inf genes")
+        return g
+
     # ------------------------------------------------------------------ API
     def batches(self, n_pop: int) -> list[tuple[int, int]]:
         """The ``[(i, j), ...]`` batches a population of ``n_pop`` is split into now."""
@@ -258,7 +271,7 @@ class DaskBackend:
             raise RuntimeError("DaskBackend is closed")
         from distributed import KilledWorker
 
-        genes = check_genes(genes)
+        genes = self._checked(genes)
         self.warm(genes, generation)
         ranges = self.batches(genes.shape[0])
         futs = [self._submit(np.ascontiguousarray(genes[i:j]), generation, i, "eval") for i, j in ranges]

@@ -272,3 +272,13 @@ def test_worker_with_other_code_is_refused(cluster2, monkeypatch):
         with pytest.raises(UserError, match="other neuroevo sources") as ei:
             be.evaluate(_genes(2, seed=0), 0)
     assert "\n" not in str(ei.value)
+
+
+def test_bad_population_is_one_user_error(cluster2):
+    g = _genes(4, seed=0)
+    g[2, 5] = np.nan
+    with DaskBackend(SPEC, scheduler=cluster2.scheduler_address) as be:
+        with pytest.raises(UserError, match=r"rows \[2\]"):
+            be.evaluate(g, 0)
+        with pytest.raises(UserError, match="expected"):
+            be.evaluate(g[:, :10], 0)
