@@ -191,10 +191,14 @@ def built_objects(spec: EvalSpec) -> tuple[Any, Any, Any]:
         from neuroevo.tasks import make_task
         from plant import PlantParams
 
+        try:
+            plant_params = PlantParams.from_dict(dict(spec.plant))
+        except (ValueError, TypeError, KeyError) as exc:  # PlantParamsError is a ValueError
+            raise UserError(f"evaluation spec: plant: {str(exc).splitlines()[0] if str(exc) else exc!r}") from None
         hit = (
-            make_encoding(spec.encoding, **dict(spec.encoding_params)),
-            make_task(dict(spec.task)),
-            PlantParams.from_dict(dict(spec.plant)),
+            make_encoding(spec.encoding, **dict(spec.encoding_params)),  # UserError on bad input
+            make_task(dict(spec.task)),  # UserError on bad input
+            plant_params,
         )
         _BUILD_CACHE[key] = hit
     return hit

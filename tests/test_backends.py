@@ -284,3 +284,14 @@ def test_real_evaluate_batches_with_offsets_equal_one_call():
     parts = [default_evaluator(spec, g[i:j], 1, i, 1).as_dict() for i, j in batch_ranges(7, batch_size=3)]
     assert_metrics_equal(whole, metrics_from_dict(Metrics, concat_metrics(parts)))
     assert isinstance(whole, Metrics) and whole.error_rms.shape == (7, 2)
+
+
+@pytest.mark.parametrize("spec_kw, what", [
+    ({"encoding": "direct", "task": {"name": "hold"}, "plant": {"mass_kg": -1.0}}, "mass_kg"),
+    ({"encoding": "direct", "task": {"name": "hold", "episodes": 0}}, "episodes"),
+    ({"encoding": "direct", "encoding_params": {"n_inter": "many"}, "task": {"name": "hold"}}, "n_inter"),
+])
+def test_bad_spec_parts_are_one_line_user_errors(spec_kw, what):
+    with pytest.raises(UserError, match=what) as ei:
+        LocalBackend(EvalSpec(**spec_kw))
+    assert "\n" not in str(ei.value)
