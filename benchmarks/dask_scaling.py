@@ -13,7 +13,8 @@ compiles or loads the numba cache) for:
 and the overhead of Dask against local at the same core count,
 ``dask_overhead_1 = dask_1w_s / local_1t_s - 1`` and
 ``dask_overhead_2 = dask_2w_s / local_2t_s - 1`` (target: <= 0.10).
-Each figure is the minimum over ``--repeat`` generations (default 1).  All
+Each figure is the minimum over ``--repeat`` generations (default 1); the
+cluster start-up and worker warm-up are timed apart (``dask_*_start_s``).  All
 four results are checked to be identical bit for bit (``identical``).
 
 The last line of output is one JSON object with these keys.
@@ -81,6 +82,7 @@ def main(argv: list[str] | None = None) -> int:
           f"{os.cpu_count()} cores, {platform.processor() or platform.machine()}", flush=True)
 
     res: dict[str, float] = {}
+    starts: dict[str, float] = {}  # cluster start + warm-up [s]
     bits: dict[str, bytes] = {}
     for label, threads in (("local_1t_s", 1), ("local_2t_s", 2)):
         with LocalBackend(spec, threads=threads) as be:
@@ -96,6 +98,7 @@ def main(argv: list[str] | None = None) -> int:
         with DaskBackend(spec, workers=workers, threads_per_worker=1) as be:
             be.warm(genes, 1)
             start_s = time.perf_counter() - t0
+            starts[label.replace("_s", "_start_s")] = round(start_s, 3)
             res[label], m = _time_generation(be, genes, a.repeat)
             n_batches = len(be.batches(a.pop))
         bits[label] = _bits(m)
@@ -108,6 +111,7 @@ def main(argv: list[str] | None = None) -> int:
     out = {
         **{k: round(v, 4) for k, v in res.items()},
         "identical": identical,
+        **starts,
         "pop": a.pop, "episodes": a.episodes, "duration_s": a.duration, "repeat": a.repeat,
         "ind_steps_per_s_local_2t": round(a.pop * a.episodes * round(a.duration / dt_s) / res["local_2t_s"]),
     }
