@@ -130,7 +130,9 @@ def run_benchmark(n_pop: int = 1000, duration_s: float = 5.0, brian2_target: str
                                        -net.dt_n / np.log(net.decay_e), -net.dt_n / np.log(net.decay_i),
                                        net.n_in, net.n_inter, net.n_mu, n_pop]))
             res_path = Path(tmp) / "brian2.json"
-            env = dict(os.environ, OMP_NUM_THREADS=str(brian2_threads))
+            # passive OpenMP waits: on a shared machine spinning threads collapse throughput
+            env = dict(os.environ, OMP_NUM_THREADS=str(brian2_threads),
+                       OMP_WAIT_POLICY=os.environ.get("OMP_WAIT_POLICY", "PASSIVE"))
             subprocess.run([str(BRIAN2_PY), __file__, "--brian2-worker", str(npz), str(res_path),
                             "--brian2-target", brian2_target, "--workdir", tmp,
                             "--brian2-threads", str(brian2_threads)],

@@ -54,7 +54,7 @@ class NetworkArrays(NamedTuple):
       to post ``i`` [mV]: the jump of R*I_syn per spike; > 0 adds to the
       excitatory current, < 0 to the inhibitory one, 0 = no connection.
     - ``delay``: ``(n_pop, n_pre, n_post)`` int32, delay [sub-steps], in
-      ``1..ring_len - 1`` (entries of absent connections are 1).
+      ``1..ring_len - 1`` (any valid value where ``w`` is 0).
     - ``bias``: ``(n_pop, n_post)`` float64, bias drive R*I_bias [mV].
     - ``tau_m``: ``(n_pop, n_post)`` float64, membrane time constant [s].
     - ``theta``: ``(n_pop, n_post)`` float64, threshold [mV] above rest.
