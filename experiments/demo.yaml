@@ -3,12 +3,17 @@
 # demo: what `make demo` (`neuroevo demo`) runs.
 #
 # Asks: hold the limb at 90 deg (horizontal) against gravity, starting from
-#   90 +/- 20 deg, for 4 s; scored on the RMS angle error after 1 s, plus small
-#   desensitization, effort and pain penalties. Generational GA, population 80,
-#   60 generations, the default direct encoding (6 command, 16 inter, 16 motor
-#   neurons; 1184 genes).
-# Takes: MEASURED_TIME
-# Expect: MEASURED_RESULT
+#   90 +/- 20 deg, for 5 s; scored on the RMS angle error after 1 s, plus small
+#   desensitization, effort and pain penalties. Generational GA, population 100,
+#   150 generations, 4 episodes of 5 s, the default direct encoding (6 command,
+#   16 inter, 16 motor neurons; 1184 genes).
+# Takes: about 100 s on 2 cores with a warm numba cache, replay and plots included
+#   (measured 1 min 40 s for `neuroevo demo`); add the one-off compilation on a
+#   cold cache (see `neuroevo bench`).
+# Expect: best weighted cost 0.250 at generation 0 -> 0.0118 at generation 149
+#   (seed 1; the same bits every run); the best controller holds 90 deg with an
+#   RMS error of about 0.010 rad (0.6 deg) after 1 s, no desensitization, no pain.
+#   runs/demo/plots/fitness_terms.png shows the fall.
 name: demo
 description: Hold 90 deg against gravity; GA; about two minutes on 2 cores.
 seed: 1

@@ -5,8 +5,11 @@
 # Asks: from a start of 100 +/- 25 deg, bring the limb to 60 deg and hold it for
 #   the rest of a 5 s episode; RMS error counted after 1.5 s. (mu + lambda) with
 #   SBX crossover and bounded polynomial mutation; truncation survivors.
-# Takes: MEASURED_TIME
-# Expect: MEASURED_RESULT
+# Takes: about 2.3 min on 2 cores (136 s measured with other jobs sharing the machine;
+#   80 generations of 60 + 60 individuals x 4 episodes x 5 s).
+# Expect: best weighted cost falls from about 0.83 to about 0.06 (seed 11: 0.831 ->
+#   0.064); the best controller's RMS error after 1.5 s is about 0.05 rad (3 deg),
+#   with little desensitization (desens about 0.007) and no pain.
 name: hold
 description: Hold 60 deg against gravity from 100 +/- 25 deg; (mu + lambda).
 seed: 11

@@ -6,8 +6,11 @@
 #   per episode) for 6 s; RMS error after 0.5 s, so every transition counts,
 #   plus overshoot. Generational GA, tournament selection, blend crossover,
 #   Gaussian mutation, 2 elites.
-# Takes: MEASURED_TIME
-# Expect: MEASURED_RESULT
+# Takes: about 30 s on 2 cores (32 s measured; 80 generations of 60 x 3 episodes x 6 s).
+# Expect: best cost falls from about 0.88 to about 0.46 (seed 12: 0.883 -> 0.463); the
+#   RMS error over the transitions roughly halves (0.87 -> 0.45 rad) but stays
+#   large: 80 generations find a controller that moves toward the targets, not
+#   one that tracks every 60 deg step. Run longer (--generations 300) for better.
 name: reach
 description: Reach between 60 and 120 deg; generational GA.
 seed: 12

@@ -164,3 +164,12 @@ def test_sigkill_mid_run_then_resume(tmp_path):
     assert r.returncode == 0, r.stderr
     _same(tmp_path / "a", tmp_path / "b")
     assert straight.evo.generation == n - 1
+
+
+def test_one_thread_equals_two_threads(tmp_path):
+    one = start_run(tiny(3, extra="backend: {name: local, threads: 1}\n"), tmp_path / "t1",
+                    progress=False)
+    two = start_run(tiny(3, extra="backend: {name: local, threads: 2}\n"), tmp_path / "t2",
+                    progress=False)
+    assert one.evo.records == two.evo.records
+    assert one.evo.best_genes.tobytes() == two.evo.best_genes.tobytes()
