@@ -156,3 +156,29 @@ def test_record_units_false_omits_unit_arrays():
     assert "t_sec" not in lean and "t_sec" in full
     np.testing.assert_array_equal(full["theta"], lean["theta"])
     assert full["sensory"].shape == (2, 10, L.N_SENS)
+
+
+def test_geometry_matches_law_of_cosines():
+    """The reference's (3c)/(3d) and (47c)/(47d) (the kernel's forms) against the
+    law of cosines, an independent derivation of the same triangle:
+    l1^2 = (L2 - L1)^2 + 4 L1 L2 sin^2(theta/2), l2^2 = (L2 - L3)^2 + 4 L2 L3 cos^2(theta/2),
+    dl1/dtheta = L1 L2 sin(theta) / l1, dl2/dtheta = -L2 L3 sin(theta) / l2.
+
+    Away from the range ends only: the law-of-sines forms are 0/0 at 0 and pi and
+    lose digits near them (dl/dtheta is off by ~1e-6 relative 1e-3 rad from an end,
+    by O(1) 1e-5 rad from it); the ends themselves use the seed's limits.
+    """
+    p = PlantParams()
+    P = numpy_params(p)
+    L1, L2, L3 = p.L1_m, p.L2_m, p.L3_m
+    theta = np.concatenate([np.linspace(0.01, np.pi - 0.01, 2001), [0.0, np.pi]])
+    with np.errstate(all="ignore"):
+        g = _np_plant._geometry(theta, P.pj)
+    l1, l2, dl1, dl2 = g[4], g[5], g[6], g[7]
+    r1 = np.sqrt((L2 - L1) ** 2 + 4.0 * L1 * L2 * np.sin(0.5 * theta) ** 2)
+    r2 = np.sqrt((L2 - L3) ** 2 + 4.0 * L2 * L3 * np.cos(0.5 * theta) ** 2)
+    np.testing.assert_allclose(l1, r1, rtol=1e-13, atol=0)
+    np.testing.assert_allclose(l2, r2, rtol=1e-13, atol=0)
+    np.testing.assert_allclose(dl1, L1 * L2 * np.sin(theta) / r1, rtol=0, atol=1e-10)  # [m/rad]
+    np.testing.assert_allclose(dl2, -L2 * L3 * np.sin(theta) / r2, rtol=0, atol=1e-10)
+    assert dl1[-2] == dl1[-1] == dl2[-2] == dl2[-1] == 0.0  # seed V.C: zero at the ends
