@@ -19,16 +19,28 @@ timings, because the machine is shared and noisy:
   the whole public call is timed, output allocation included;
 - the NumPy implementation of the same step (``benchmarks/numpy_plant.py``,
   vectorised over the population, a Python loop over steps) on the same
-  population for ``--numpy-steps`` (default 100) steps, scaled per step;
+  workload (``--numpy-steps`` to run fewer steps, scaled per step);
 - the numba compile time: a subprocess with a fresh, empty ``NUMBA_CACHE_DIR``
   times ``import plant`` plus a first tiny ``simulate_batch`` (cold), and a
   second subprocess with the same cache dir times the same (warm).
 
 It also checks that the 1- and 2-thread results are identical bit for bit
 and reports the largest difference between NumPy and numba over the NumPy
-steps.  The last line of output is one JSON object.
+steps.  The last line of output is one JSON object; its main keys:
 
-    .venv/bin/python benchmarks/plant.py                    # full size (~1 min)
+- ``mu_steps_per_s_1t``, ``mu_steps_per_s_2t`` (record_units=True) and
+  ``mu_steps_per_s_1t_norec``, ``mu_steps_per_s_2t_norec`` [MU-steps/s, wall];
+- ``numpy_mu_steps_per_s`` [MU-steps/s, wall, 1 thread, record_units=True];
+- ``speedup_vs_numpy_1t`` = numba 1t / numpy, ``scaling_2t`` = 2t / 1t (and
+  the ``_norec`` variants);
+- ``compile_cold_s``, ``compile_warm_s`` [s] (import + first call);
+- ``cpu_mu_steps_per_s_1t``, ``numpy_cpu_mu_steps_per_s``,
+  ``speedup_vs_numpy_1t_cpu``: the same per CPU-second of the process, which
+  other load on a shared machine disturbs less than wall time;
+- ``identical_1t_2t``, ``numpy_vs_numba_max_rel_theta``, the load average at
+  the start and end.
+
+    .venv/bin/python benchmarks/plant.py                    # full size (~30 s)
     .venv/bin/python benchmarks/plant.py --pop 200 --steps 100 --repeat 1 --numpy-steps 20
 """
 
@@ -125,14 +137,16 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--pop", type=int, default=1000, help="population size (default 1000)")
     ap.add_argument("--steps", type=int, default=500, help="steps of the numba runs (default 500)")
-    ap.add_argument("--numpy-steps", type=int, default=100,
-                    help="steps of the NumPy run, scaled per step (default 100)")
+    ap.add_argument("--numpy-steps", type=int, default=None,
+                    help="steps of the NumPy run, scaled per step (default: all, the same workload)")
     ap.add_argument("--rate-hz", type=float, default=30.0,
                     help="mean motoneuron firing rate [Hz] (default 30)")
     ap.add_argument("--repeat", type=int, default=3, help="timings per figure, best taken (default 3)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--skip-compile", action="store_true", help="skip the compile-time subprocesses")
     args = ap.parse_args(argv)
+    if args.numpy_steps is None:
+        args.numpy_steps = args.steps
     for name in ("pop", "steps", "numpy_steps", "repeat"):
         if getattr(args, name) < 1:
             print(f"benchmarks/plant.py: --{name.replace('_', '-')} must be >= 1, "
