@@ -1,5 +1,4 @@
 """The experiment schema: defaults, strictness, error lines, hashing, JSON Schema."""
-import json
 import pathlib
 
 import pytest
@@ -85,9 +84,3 @@ def test_overrides_and_hash():
     # generations does not change results: same hash; population does
     assert config_hash(ExperimentConfig.model_validate(d3)) == config_hash(cfg)
     assert config_hash(cfg2) != config_hash(cfg)
-
-
-def test_committed_schema_is_current():
-    """(also in test_experiments; regenerate with `neuroevo schema --out experiments/schema.json`)"""
-    committed = json.loads((ROOT / "experiments" / "schema.json").read_text())
-    assert committed == json.loads(json.dumps(experiment_json_schema()))
