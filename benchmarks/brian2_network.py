@@ -235,9 +235,11 @@ def _brian2_worker(npz_path: str, res_path: str, target: str, workdir: str, thre
         # process start and loading the synapse arrays from disk)
         run_s = float(getattr(b2.device, "_last_run_time", binary_s) or binary_s)
     else:
+        net.store()
         t0 = time.perf_counter()
         net.run(10 * dt_n * b2.second)  # compile the Cython code
         build_s = time.perf_counter() - t0
+        net.restore()  # back to t = 0 and the initial state, so counts compare
         t0 = time.perf_counter()
         net.run(duration)
         run_s = binary_s = time.perf_counter() - t0
