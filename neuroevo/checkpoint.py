@@ -51,7 +51,7 @@ _RESULT_SOURCES = ("plant", "genomes",
                    "neuroevo/tasks.py", "neuroevo/closed_loop.py", "neuroevo/evaluate.py",
                    "neuroevo/kernels.py", "neuroevo/network.py",
                    "neuroevo/evolve.py", "neuroevo/algorithms.py", "neuroevo/operators.py",
-                   "neuroevo/fitness.py", "neuroevo/config.py")
+                   "neuroevo/fitness.py")
 
 
 class CheckpointError(Exception):
@@ -92,7 +92,9 @@ def code_version() -> dict:
     """``{"package": version, "sources": {relpath: sha256}, "sha256": combined}``.
 
     The sources are the files that decide results (plant, genomes, the
-    closed-loop kernel, tasks, the loop, operators, fitness, config).
+    closed-loop kernel, tasks, the loop, algorithms, operators, fitness).
+    ``neuroevo/config.py`` is not among them: its defaults reach the results
+    only through the resolved config, whose hash is checked on its own.
     """
     from importlib.metadata import PackageNotFoundError, version
     try:

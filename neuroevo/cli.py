@@ -4,7 +4,8 @@ Subcommands (``neuroevo SUBCOMMAND --help`` for each)::
 
     run EXPERIMENT.yaml [--out RUN_DIR] [--generations N] [--seed S] [--backend local|dask]
                         [--threads T] [--scheduler ADDR] [--workers W] [--set KEY=VALUE ...]
-    resume RUN_DIR [--generations N] [--force]
+    resume RUN_DIR [--generations N] [--force] [--backend local|dask] [--threads T]
+                   [--scheduler ADDR] [--workers W]
     replay RUN_DIR [--generation G] [--out FILE] [--plots DIR]
     validate EXPERIMENT.yaml [--set KEY=VALUE ...] [--print]
     inspect RUN_DIR [--json]
@@ -101,8 +102,11 @@ def _summary(res) -> None:
 
 def cmd_resume(args) -> int:
     from neuroevo.run import resume_run
+    ov = _overrides(argparse.Namespace(backend=args.backend or (
+        "local" if args.threads is not None else None), threads=args.threads,
+        scheduler=args.scheduler, workers=args.workers))
     res = resume_run(args.run_dir, generations=args.generations, force=args.force,
-                     progress=args.progress)
+                     backend=ov.get("backend"), progress=args.progress)
     _summary(res)
     return 0
 
@@ -246,6 +250,12 @@ def build_parser() -> argparse.ArgumentParser:
                    "(default: the run's own)")
     s.add_argument("--force", action="store_true", help="resume even if the config or the "
                    "code version changed")
+    s.add_argument("--backend", choices=("local", "dask"), help="evaluate on another backend "
+                   "(results are the same bits)")
+    s.add_argument("--threads", type=int, metavar="T", help="numba threads (local) or threads "
+                   "per worker (dask)")
+    s.add_argument("--scheduler", metavar="ADDR", help="dask scheduler, tcp://HOST:PORT")
+    s.add_argument("--workers", type=int, metavar="W", help="dask LocalCluster workers")
     progress_flags(s)
     s.set_defaults(func=cmd_resume)
 

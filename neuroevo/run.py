@@ -30,7 +30,7 @@ import yaml
 from neuroevo import checkpoint as ck
 from neuroevo.config import (ExperimentConfig, RESULT_NEUTRAL_KEYS, FITNESS_TERMS,
                              config_hash, parse_experiment, resolve_encoding, resolve_plant,
-                             resolved_dict)
+                             resolved_dict, validate_dict)
 from neuroevo.errors import UserError
 from neuroevo.evolve import Evolution, GenerationResult, genome_sha256
 
@@ -300,16 +300,25 @@ def check_compatible(meta: dict, cfg: ExperimentConfig, force: bool) -> list[str
 
 
 def resume_run(run_dir, *, generations: Optional[int] = None, force: bool = False,
+               backend: Optional[dict] = None,
                progress: Optional[bool] = None, encoding=None, evaluator=None, log: bool = True,
                warn: Optional[Callable[[str], None]] = None,
                on_generation: Optional[Callable] = None) -> RunResult:
-    """Continue the run in ``run_dir`` from its newest valid checkpoint to ``generations``."""
+    """Continue the run in ``run_dir`` from its newest valid checkpoint to ``generations``.
+
+    ``backend``: a ``backend`` section (dict) replacing the run's (results do not
+    depend on it), e.g. ``{"name": "dask", "workers": 2}``.
+    """
     run_dir = pathlib.Path(run_dir)
     cfg = load_run_config(run_dir)
     if generations is not None:
         if generations < 1:
             raise UserError(f"--generations: expected an integer >= 1, got {generations}")
         cfg = cfg.model_copy(update={"generations": int(generations)})
+    if backend is not None:
+        d = resolved_dict(cfg)
+        d["backend"] = backend
+        cfg = validate_dict(d, "--backend")
     meta, arrays, path = ck.load_latest(run_dir, warn=warn)
     problems = check_compatible(meta, cfg, force)
     for p in problems:

@@ -125,3 +125,21 @@ def test_console_script_progress_quiet_when_not_a_terminal(tmp_path):
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert r.stderr == ""          # no progress bar: stderr is a pipe
+
+
+def test_resume_on_dask_gives_the_same_bits(capsys, tmp_path):
+    """Local k generations, resumed on a 2-worker dask LocalCluster: same as local straight."""
+    exp = tmp_path / "tiny.yaml"
+    exp.write_text(TINY)
+    assert main(["run", str(exp), "--out", str(tmp_path / "a"), "--no-progress"]) == 0
+    assert main(["run", str(exp), "--out", str(tmp_path / "b"), "--generations", "1",
+                 "--no-progress"]) == 0
+    assert main(["resume", str(tmp_path / "b"), "--generations", "3", "--backend", "dask",
+                 "--workers", "2", "--no-progress"]) == 0
+    capsys.readouterr()
+    a, b = _inspect(capsys, tmp_path / "a"), _inspect(capsys, tmp_path / "b")
+    assert a["best_genome_sha256"] == b["best_genome_sha256"]
+    assert a["best_fitness"] == b["best_fitness"]
+    import yaml
+    assert yaml.safe_load((tmp_path / "b" / "config.resolved.yaml").read_text())["backend"][
+        "name"] == "dask"

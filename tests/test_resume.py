@@ -138,8 +138,13 @@ def test_run_refuses_existing_run(tmp_path):
         start_run(tiny(1), tmp_path / "b", progress=False)
 
 
-def test_sigkill_mid_run_then_resume(tmp_path):
-    """A real SIGKILL of a `neuroevo run` subprocess, then `neuroevo resume`: same result."""
+@pytest.mark.parametrize("delay", [0.0, 0.013, 0.037])
+def test_sigkill_mid_run_then_resume(tmp_path, delay):
+    """A real SIGKILL of a `neuroevo run` subprocess, then `neuroevo resume`: same result.
+
+    The kill lands ``delay`` s after generation 2's checkpoint appears: inside a
+    later generation's evaluation, its log write or its checkpoint write.
+    """
     n = 8
     exp = tmp_path / "tiny.yaml"
     exp.write_text(TINY.format(gens=n, alg=ALGS["ga"], interval=1, dur=1.0))
@@ -153,7 +158,7 @@ def test_sigkill_mid_run_then_resume(tmp_path):
     deadline = time.time() + 120
     while not target.exists() and proc.poll() is None and time.time() < deadline:
         time.sleep(0.005)
-    time.sleep(0.013)                      # land somewhere inside a later generation
+    time.sleep(delay)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert proc.returncode == -signal.SIGKILL, "the run finished before it could be killed"
