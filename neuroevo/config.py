@@ -85,10 +85,65 @@ def _default_task():
 # ---------------------------------------------------------------------------
 # encoding
 # ---------------------------------------------------------------------------
-class EncodingConfig(_Strict):
-    """Controller encoding: a name from ``genomes.ENCODINGS`` and its parameters."""
+class _AnyEncoding(_Strict):
+    """Controller encoding: a name from ``genomes.ENCODINGS`` and its parameters
+    (used only when the genomes package cannot be imported)."""
     name: str = "direct"
     params: dict[str, Any] = Field(default_factory=dict)
+
+
+def _encoding_models() -> list:
+    """One model per registered encoding: ``{name: Literal[name], params: cls.Params}``.
+
+    So the experiment schema (and an editor) knows every encoding's parameters,
+    and a bad parameter is reported with its YAML line like any other key.
+    """
+    try:
+        from genomes import ENCODINGS
+    except Exception:  # noqa: BLE001 - genomes unavailable: free-form params
+        return []
+    from pydantic import create_model
+    models = []
+    for name, cls in sorted(ENCODINGS.items()):
+        params_model = getattr(cls, "Params", None)
+        if params_model is None:
+            continue
+        models.append(create_model(
+            f"Encoding_{name}", __config__=ConfigDict(extra="forbid", frozen=True),
+            __doc__=f"The {name!r} encoding (genomes.ENCODINGS) and its parameters.",
+            name=(Literal[name], ...),
+            params=(params_model, Field(default_factory=params_model))))
+    return models
+
+
+def _encoding_default_name(v):
+    """``encoding:`` without ``name`` means the direct encoding."""
+    if isinstance(v, dict) and "name" not in v:
+        return {"name": "direct", **v}
+    return v
+
+
+_ENC_MODELS = _encoding_models()
+if _ENC_MODELS:
+    from pydantic import BeforeValidator
+    EncodingConfig = Annotated[Union[tuple(_ENC_MODELS)], Field(discriminator="name"),
+                               BeforeValidator(_encoding_default_name)]
+
+    def _default_encoding():
+        names = [m.model_fields["name"].annotation.__args__[0] for m in _ENC_MODELS]
+        i = names.index("direct") if "direct" in names else 0
+        return _ENC_MODELS[i].model_validate({"name": names[i]})
+else:  # pragma: no cover - only without the genomes package
+    EncodingConfig = _AnyEncoding  # type: ignore[misc]
+
+    def _default_encoding():
+        return _AnyEncoding()
+
+
+def encoding_params_dict(cfg) -> dict:
+    """The encoding parameters of a config as a plain dict."""
+    p = cfg.encoding.params
+    return p.model_dump(mode="json") if isinstance(p, BaseModel) else dict(p)
 
 
 # ---------------------------------------------------------------------------
@@ -311,7 +366,7 @@ class ExperimentConfig(_Strict):
     generations: int = Field(20, ge=1)
     plant: dict[str, Union[float, int, bool, str]] = Field(
         default_factory=dict, description="overrides of plant.PlantParams (flat keys)")
-    encoding: EncodingConfig = Field(default_factory=EncodingConfig)
+    encoding: EncodingConfig = Field(default_factory=_default_encoding)  # type: ignore[valid-type]
     task: _TaskConfig = Field(default_factory=_default_task)  # type: ignore[valid-type]
     fitness: FitnessConfig = Field(default_factory=FitnessConfig)
     algorithm: Algorithm = Field(default_factory=lambda: GAConfig(name="ga"))
@@ -454,7 +509,7 @@ def _clean_loc(loc, data) -> list:
 
 
 _KIND = {"mutation": "operator", "crossover": "operator", "selection": "operator",
-         "algorithm": "algorithm", "backend": "backend", "task": "task"}
+         "algorithm": "algorithm", "backend": "backend", "task": "task", "encoding": "encoding"}
 
 
 def _describe(err: dict, kind: str = "name") -> str:
@@ -679,7 +734,7 @@ def _check_encoding(cfg, source, root, plant_params=None, build=False):
         raise UserError(f"{where}: encoding.name: unknown encoding {name!r} "
                         f"(expected one of: {', '.join(sorted(registry))})")
     try:
-        enc = make(name, **dict(cfg.encoding.params))
+        enc = make(name, **encoding_params_dict(cfg))
     except UserError as exc:
         msg = str(exc).strip().splitlines()[0]
         msg = re.sub(r"^encoding '[^']*':\s*", "", msg)

@@ -145,7 +145,7 @@ def test_sigkill_mid_run_then_resume(tmp_path, delay):
     The kill lands ``delay`` s after generation 2's checkpoint appears: inside a
     later generation's evaluation, its log write or its checkpoint write.
     """
-    n = 8
+    n = 40
     exp = tmp_path / "tiny.yaml"
     exp.write_text(TINY.format(gens=n, alg=ALGS["ga"], interval=1, dur=1.0))
     straight = start_run(parse_experiment(exp.read_text(), str(exp)), tmp_path / "a",
