@@ -199,10 +199,20 @@ def cmd_demo(args) -> int:
         cfg = validate_dict(apply_overrides(resolved_dict(ExperimentConfig(name="demo")), ov),
                             "<embedded defaults>")
     run_dir = pathlib.Path(cfg.run_dir)
+    res = None
     if ck.list_checkpoints(run_dir):
-        print(f"demo: {run_dir} holds a run; continuing it", file=sys.stderr)
-        res = resume_run(run_dir, generations=cfg.generations, progress=args.progress)
-    else:
+        try:
+            res = resume_run(run_dir, generations=cfg.generations, progress=args.progress)
+            print(f"demo: continued the run in {run_dir}", file=sys.stderr)
+        except UserError as exc:
+            # another config or code version: leave that run alone, start a new one beside it
+            n = 2
+            while (run_dir.parent / f"{run_dir.name}-{n}").exists():
+                n += 1
+            print(f"demo: not continuing {run_dir} ({exc}); starting a new run in "
+                  f"{run_dir.name}-{n}", file=sys.stderr)
+            run_dir = run_dir.parent / f"{run_dir.name}-{n}"
+    if res is None:
         res = start_run(cfg, run_dir, progress=args.progress)
     _summary(res)
     rargs = argparse.Namespace(run_dir=str(run_dir), generation=None, out=None,

@@ -143,3 +143,15 @@ def test_resume_on_dask_gives_the_same_bits(capsys, tmp_path):
     import yaml
     assert yaml.safe_load((tmp_path / "b" / "config.resolved.yaml").read_text())["backend"][
         "name"] == "dask"
+
+
+def test_demo_subcommand(capsys, tmp_path):
+    """`neuroevo demo` (what `make demo` runs): demo.yaml, run then replay; a rerun continues."""
+    out = tmp_path / "demo"
+    assert main(["demo", "--out", str(out), "--generations", "1", "--no-progress"]) == 0
+    o = capsys.readouterr()
+    assert "equal bit for bit" in o.out
+    assert (out / "replay.mcap").is_file() and any((out / "plots").glob("*.png"))
+    assert main(["demo", "--out", str(out), "--generations", "1", "--no-progress"]) == 0
+    assert "continued the run" in capsys.readouterr().err
+    assert not (tmp_path / "demo-2").exists()
