@@ -233,6 +233,13 @@ def start_run(cfg: ExperimentConfig, run_dir=None, *, progress: Optional[bool] =
                         f"{run_dir}`, or choose another --out)")
     if run_dir.exists() and not run_dir.is_dir():
         raise UserError(f"{run_dir}: exists and is not a folder")
+    return _fresh_in(run_dir, cfg, progress, encoding, evaluator, log, on_generation,
+                     resume_log=False)
+
+
+def _fresh_in(run_dir, cfg, progress, encoding, evaluator, log, on_generation,
+              resume_log=True) -> RunResult:
+    """Run ``cfg`` from generation 0 in ``run_dir`` (a log already there is emptied)."""
     encoding, backend = _build(cfg, encoding, evaluator)
     try:
         run_dir.mkdir(parents=True, exist_ok=True)
@@ -247,7 +254,10 @@ def start_run(cfg: ExperimentConfig, run_dir=None, *, progress: Optional[bool] =
     lower, upper = _bounds(encoding)
     evo = Evolution(cfg, lower, upper, encoding.random_genomes, backend.evaluate,
                     initial_genes=initial)
-    writer = _writer(run_dir, cfg, resume=False) if log else None
+    writer = None
+    if log:
+        writer = _writer(run_dir, cfg, resume=True, keep_up_to=-1) if resume_log \
+            else _writer(run_dir, cfg, resume=False)
     try:
         timings = _loop(run_dir, cfg, evo, backend, writer, progress, on_generation)
     finally:
@@ -319,6 +329,12 @@ def resume_run(run_dir, *, generations: Optional[int] = None, force: bool = Fals
         d = resolved_dict(cfg)
         d["backend"] = backend
         cfg = validate_dict(d, "--backend")
+    if not ck.list_checkpoints(run_dir):
+        # stopped before its first checkpoint: everything is deterministic, so starting
+        # again from generation 0 is the exact continuation
+        print(f"warning: {run_dir} has no checkpoint yet; running it from generation 0",
+              file=sys.stderr)
+        return _fresh_in(run_dir, cfg, progress, encoding, evaluator, log, on_generation)
     meta, arrays, path = ck.load_latest(run_dir, warn=warn)
     problems = check_compatible(meta, cfg, force)
     for p in problems:

@@ -178,3 +178,13 @@ def test_one_thread_equals_two_threads(tmp_path):
                     progress=False)
     assert one.evo.records == two.evo.records
     assert one.evo.best_genes.tobytes() == two.evo.best_genes.tobytes()
+
+
+def test_resume_before_first_checkpoint_starts_over(tmp_path, capsys):
+    """Killed before any checkpoint: resume runs from generation 0, giving the straight result."""
+    start_run(tiny(3), tmp_path / "a", progress=False)
+    start_run(tiny(3), tmp_path / "b", progress=False)
+    shutil.rmtree(tmp_path / "b" / "checkpoints")
+    resume_run(tmp_path / "b", progress=False)
+    assert "no checkpoint yet" in capsys.readouterr().err
+    _same(tmp_path / "a", tmp_path / "b")
