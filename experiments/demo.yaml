@@ -4,21 +4,23 @@
 #
 # Asks: hold the limb at 90 deg (horizontal) against gravity, starting from
 #   90 +/- 20 deg, for 5 s; scored on the RMS angle error after 1 s, plus small
-#   desensitization, effort and pain penalties. Generational GA, population 100,
-#   150 generations, 4 episodes of 5 s, the default direct encoding (6 command,
-#   16 inter, 16 motor neurons; 1184 genes).
-# Takes: about 100 s on 2 cores with a warm numba cache, replay and plots included
-#   (measured 1 min 40 s for `neuroevo demo`); add the one-off compilation on a
-#   cold cache (see `neuroevo bench`).
-# Expect: best weighted cost 0.250 at generation 0 -> 0.0118 at generation 149
-#   (seed 1; the same bits every run); the best controller holds 90 deg with an
-#   RMS error of about 0.010 rad (0.6 deg) after 1 s, no desensitization, no pain.
-#   runs/demo/plots/fitness_terms.png shows the fall.
+#   desensitization, effort and pain penalties. Generational GA (DEAP tournament
+#   selection, blend crossover and Gaussian mutation, vectorised: engine numpy),
+#   population 100, 200 generations, 4 episodes of 5 s, the default direct
+#   encoding (6 command, 16 inter, 16 motor neurons; 1184 genes).
+# Takes: about 1 minute on 2 cores with a warm numba cache, replay and plots
+#   included (measured 52 s for `neuroevo demo` on 2026-12-12), plus about 15 s
+#   of one-off compilation on a cold cache (see `neuroevo bench`); a busy machine
+#   can double it, still inside the two-minute budget.
+# Expect: best weighted cost 0.250 at generation 0 -> 0.0122 at generation 199
+#   (seed 1; the same bits on every run and thread count); the best controller
+#   holds 90 deg with an RMS error of about 0.0095 rad (0.5 deg) after 1 s, with
+#   no desensitization and no pain. runs/demo/plots/fitness_terms.png shows the fall.
 name: demo
-description: Hold 90 deg against gravity; GA; about two minutes on 2 cores.
+description: Hold 90 deg against gravity; GA; about a minute on 2 cores.
 seed: 1
 population: 100
-generations: 150
+generations: 200
 task:
   name: hold
   target_deg: 90.0
@@ -38,6 +40,7 @@ algorithm:
   cxpb: 0.7
   mutpb: 0.9
   elitism: 2
+  engine: numpy        # DEAP's operator formulas vectorised over the population (fast)
 checkpoint: {interval: 10, keep: 3}
 backend: {name: local}
 output: runs/demo

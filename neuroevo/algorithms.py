@@ -28,6 +28,11 @@ the next batch to evaluate (:meth:`propose`) and takes their scores back
   offspring by varAnd, survivors ``tools.selNSGA2(parents + offspring, mu, nd="log")``
   (the O(M N log N) non-dominated sort of Fortin et al.).
 
+``engine: numpy`` (ga, mu_plus_lambda, nsga2): selection stays DEAP's, the
+variation (varAnd / varOr with the named operators) is
+``operators.NumpyVariation`` on the gene array, drawing from a Generator keyed
+``SeedSequence([seed, VARY_STREAM, generation])``.
+
 Random streams: numpy Generators keyed by ``SeedSequence([seed, STREAM, ...])``
 (stateless: nothing to save); DEAP's draws come from the loop's Python random
 state (``operators.PyRandom``), which the caller makes global around
@@ -38,13 +43,14 @@ from __future__ import annotations
 import numpy as np
 from deap import cma, tools
 
-from neuroevo.operators import (Individual, Variation, clone, fits_of, genes_of,
-                                make_individuals)
+from neuroevo.operators import (Individual, NumpyVariation, Variation, clone, fits_of,
+                                fitness_handles, genes_of, make_individuals)
 
 __all__ = ["make_algorithm", "ALGORITHMS", "INIT_STREAM", "CMA_STREAM"]
 
 INIT_STREAM = 0x1A17_0001   #: SeedSequence tag of the initial population
 CMA_STREAM = 0x0C3A_0002    #: SeedSequence tag of CMA-ES samples
+VARY_STREAM = 0x7A21_0003   #: SeedSequence tag of ``engine: numpy`` variation
 
 
 def _rng(seed: int, *key: int) -> np.random.Generator:
@@ -114,12 +120,20 @@ class GA(_Base):
         super().__init__(*a, **k)
         self.var = Variation(self.alg.crossover, self.alg.mutation, self.lower, self.upper,
                              self.alg.selection)
+        self.nvar = NumpyVariation(self.alg.crossover, self.alg.mutation, self.lower,
+                                   self.upper) if self.alg.engine == "numpy" else None
 
     def propose(self, g: int) -> np.ndarray:
         if g == 0:
             return self._initial()
         e = self.alg.elitism
         elite = np.argsort(self.score, kind="stable")[:e]
+        if self.nvar is not None:
+            chosen = self.var.sel(fitness_handles(self.fit, self.n_obj), self.n - e)
+            idx = np.array([c.fitness.idx for c in chosen], dtype=np.int64)
+            new = self.nvar.var_and(self.genes[idx], self.alg.cxpb, self.alg.mutpb,
+                                    _rng(self.cfg.seed, VARY_STREAM, g))
+            return np.ascontiguousarray(np.vstack([self.genes[elite], new]))
         inds = make_individuals(self.genes, self.fit, self.n_obj)
         chosen = self.var.sel(inds, self.n - e)
         off = self.var.var_and(chosen, self.alg.cxpb, self.alg.mutpb)
@@ -138,10 +152,15 @@ class MuPlusLambda(_Base):
         self.var = Variation(self.alg.crossover, self.alg.mutation, self.lower, self.upper,
                              self.alg.selection)
         self.lam = self.alg.lambda_ or self.n
+        self.nvar = NumpyVariation(self.alg.crossover, self.alg.mutation, self.lower,
+                                   self.upper) if self.alg.engine == "numpy" else None
 
     def propose(self, g):
         if g == 0:
             return self._initial()
+        if self.nvar is not None:
+            return self.nvar.var_or(self.genes, self.lam, self.alg.cxpb, self.alg.mutpb,
+                                    _rng(self.cfg.seed, VARY_STREAM, g))
         inds = make_individuals(self.genes, self.fit, self.n_obj)
         off = self.var.var_or(inds, self.lam, self.alg.cxpb, self.alg.mutpb)
         return self.var.clip(genes_of(off))
@@ -152,9 +171,7 @@ class MuPlusLambda(_Base):
             return
         all_genes = np.vstack([self.genes, genes])
         fit = np.vstack([self.fit, scores.fit])
-        inds = make_individuals(all_genes, fit, self.n_obj)
-        for i, ind in enumerate(inds):
-            ind.fitness.idx = i
+        inds = fitness_handles(fit, self.n_obj)      # selection reads fitness only
         chosen = self.var.sel(inds, self.n)
         idx = np.array([ind.fitness.idx for ind in chosen], dtype=np.int64)
         merged = _concat_scores(self, scores)
@@ -241,6 +258,8 @@ class NSGA2(_Base):
     def __init__(self, *a, **k):
         super().__init__(*a, **k)
         self.var = Variation(self.alg.crossover, self.alg.mutation, self.lower, self.upper)
+        self.nvar = NumpyVariation(self.alg.crossover, self.alg.mutation, self.lower,
+                                   self.upper) if self.alg.engine == "numpy" else None
 
     def _inds(self, genes, fit):
         inds = make_individuals(genes, fit, self.n_obj)
@@ -251,23 +270,31 @@ class NSGA2(_Base):
     def propose(self, g):
         if g == 0:
             return self._initial()
-        inds = self._inds(self.genes, self.fit)
+        if self.nvar is not None:
+            inds = fitness_handles(self.fit, self.n_obj)
+        else:
+            inds = self._inds(self.genes, self.fit)
         for front in tools.sortLogNondominated(inds, len(inds)):
             tools.emo.assignCrowdingDist(front)
-        parents = [clone(x) for x in tools.selTournamentDCD(inds, len(inds))]
+        chosen = tools.selTournamentDCD(inds, len(inds))
+        if self.nvar is not None:
+            idx = np.array([c.fitness.idx for c in chosen], dtype=np.int64)
+            return self.nvar.var_and(self.genes[idx], self.alg.cxpb, self.alg.mutpb,
+                                     _rng(self.cfg.seed, VARY_STREAM, g))
+        parents = [clone(x) for x in chosen]
         off = self.var.var_and(parents, self.alg.cxpb, self.alg.mutpb)
         return self.var.clip(genes_of(off))
 
     def accept(self, g, genes, scores):
         if g == 0:
-            inds = self._inds(genes, scores.fit)
+            inds = fitness_handles(scores.fit, self.n_obj)
             chosen = tools.selNSGA2(inds, self.n, nd="log")
             idx = np.array([ind.fitness.idx for ind in chosen], dtype=np.int64)
             self._set_pop(genes, scores, idx)
             return
         all_genes = np.vstack([self.genes, genes])
         merged = _concat_scores(self, scores)
-        inds = self._inds(all_genes, merged.fit)
+        inds = fitness_handles(merged.fit, self.n_obj)
         chosen = tools.selNSGA2(inds, self.n, nd="log")
         idx = np.array([ind.fitness.idx for ind in chosen], dtype=np.int64)
         self._set_pop(all_genes, merged, idx)

@@ -1,7 +1,8 @@
 """``neuroevo bench``: start-up and per-generation cost of the workbench.
 
-For ``experiments/demo.yaml`` as written and for the same experiment at a
-population of 1000, each in a fresh subprocess (so the numba cache is what
+For ``experiments/demo.yaml`` as written (``engine: numpy``), for the same
+experiment at a population of 1000, and at 1000 with ``algorithm.engine: deap``
+(DEAP's per-gene Python operators; warm cache only), each in a fresh subprocess (so the numba cache is what
 is measured, not this process's compiled code):
 
 - ``cold``: ``NUMBA_CACHE_DIR`` points to a new empty folder: time from
@@ -104,18 +105,21 @@ def main(quick: bool = False, skip_cold: bool = False) -> int:
     """Run the benchmark; prints a table and, last, one JSON line. Returns 0."""
     demo = _demo_path()
     gens = 2 if quick else 4
-    cases = [("demo", {"generations": gens}), (f"pop{BIG_POP}",
-                                               {"generations": 2 if quick else 3,
-                                                "population": BIG_POP})]
+    big = {"generations": 2 if quick else 3, "population": BIG_POP}
+    cases = [("demo", {"generations": gens}, True),
+             (f"pop{BIG_POP}", big, True),
+             (f"pop{BIG_POP}_deap", {**big, "algorithm.engine": "deap"}, False)]
     result = {"experiment": str(demo) if demo else "<embedded defaults>",
               "python": sys.version.split()[0]}
     with tempfile.TemporaryDirectory(prefix="neuroevo-bench-") as tmp:
         tmp = pathlib.Path(tmp)
-        for name, ov in cases:
+        for name, ov, cold_too in cases:
             cache = tmp / f"cache-{name}"
             cache.mkdir()
             row = {}
-            if not skip_cold:
+            if not cold_too:       # warm from the previous case's cache
+                cache = tmp / f"cache-pop{BIG_POP}"
+            if cold_too and not skip_cold:
                 cold = _spawn(demo, {**ov, "generations": 1}, cache, tmp / f"{name}-cold")
                 row["cold_first_generation_s"] = cold["first_generation_s"]
             warm = _spawn(demo, ov, cache, tmp / f"{name}-warm")
@@ -124,15 +128,17 @@ def main(quick: bool = False, skip_cold: bool = False) -> int:
             row.update(population=warm["population"], episodes=warm["n_episodes"],
                        duration_s=warm["duration_s"], generations_timed=len(warm["timings"]) - 1)
             result[name] = row
-            print(f"{name:8s} pop {row['population']:5d}  "
+            print(f"{name:14s} pop {row['population']:5d}  "
                   + (f"cold first gen {row['cold_first_generation_s']:7.2f} s  "
                      if "cold_first_generation_s" in row else "")
                   + f"warm first gen {row['warm_first_generation_s']:6.2f} s  "
                   f"{row['s_per_generation']:7.3f} s/gen  "
                   f"outside kernel {100 * row['outside_kernel_share']:5.2f} %", flush=True)
-    big = result[f"pop{BIG_POP}"]
     result["targets"] = {
-        "outside_kernel_share_pop1000_le_5pct": big["outside_kernel_share"] <= 0.05,
+        "outside_kernel_share_pop1000_le_5pct": result[f"pop{BIG_POP}"]["outside_kernel_share"]
+        <= 0.05,
+        "outside_kernel_share_pop1000_deap_engine_le_5pct":
+            result[f"pop{BIG_POP}_deap"]["outside_kernel_share"] <= 0.05,
         "warm_start_lt_5s": result["demo"]["warm_first_generation_s"] < 5.0,
     }
     print(json.dumps(result, sort_keys=True))

@@ -267,6 +267,9 @@ class GAConfig(_Strict):
     mutpb: float = Field(0.9, ge=0, le=1)
     elitism: int = Field(1, ge=0)
     hall_of_fame: int = Field(5, ge=1)
+    engine: Literal["deap", "numpy"] = Field(
+        "deap", description="deap: DEAP's operators on Python lists (Python random); numpy: the "
+        "same formulas vectorised over the population (numpy Generator), for large populations")
 
 
 class MuPlusLambdaConfig(_Strict):
@@ -282,6 +285,9 @@ class MuPlusLambdaConfig(_Strict):
     cxpb: float = Field(0.5, ge=0, le=1)
     mutpb: float = Field(0.5, ge=0, le=1)
     hall_of_fame: int = Field(5, ge=1)
+    engine: Literal["deap", "numpy"] = Field(
+        "deap", description="deap: DEAP's operators on Python lists (Python random); numpy: the "
+        "same formulas vectorised over the population (numpy Generator), for large populations")
 
     model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
 
@@ -317,6 +323,9 @@ class NSGA2Config(_Strict):
     cxpb: float = Field(0.9, ge=0, le=1)
     mutpb: float = Field(0.9, ge=0, le=1)
     hall_of_fame: int = Field(5, ge=1)
+    engine: Literal["deap", "numpy"] = Field(
+        "deap", description="deap: DEAP's operators on Python lists (Python random); numpy: the "
+        "same formulas vectorised over the population (numpy Generator), for large populations")
 
 
 Algorithm = Annotated[Union[GAConfig, MuPlusLambdaConfig, CMAESConfig, NSGA2Config],

@@ -19,6 +19,12 @@ Operator parameters (``neuroevo.config``):
 - ``blend``: ``tools.cxBlend(alpha)``, then clipped;
 - ``sbx``: ``tools.cxSimulatedBinaryBounded(eta, lower, upper)``;
 - ``tournament``: ``tools.selTournament(tournsize=size)``; ``best``: ``tools.selBest``.
+
+``engine: numpy`` (:class:`NumpyVariation`) applies the same variation formulas
+to the whole population at once, drawing from a numpy Generator: about 20x
+less time outside the kernel for large populations of long genomes (1000 x 1184
+genes: ~0.3 s per generation with DEAP's per-gene Python loops). Selection,
+NSGA-II sorting and CMA-ES stay DEAP's in both engines.
 """
 from __future__ import annotations
 
@@ -29,7 +35,8 @@ import numpy as np
 from deap import base, tools
 
 __all__ = ["Individual", "fitness_class", "make_individuals", "genes_of", "fits_of",
-           "PyRandom", "Variation", "clone", "py_random_state", "seeded_py_state"]
+           "PyRandom", "Variation", "NumpyVariation", "fitness_handles", "clone",
+           "py_random_state", "seeded_py_state"]
 
 
 class Individual(list):
@@ -203,3 +210,125 @@ class Variation:
             else:
                 off.append(clone(random.choice(population)))
         return off
+
+
+def fitness_handles(fit: np.ndarray, n_obj: int) -> list:
+    """Gene-less individuals carrying only fitness ``(n, n_obj)`` and ``fitness.idx`` (row),
+    for DEAP selection when the genes stay in a numpy array."""
+    cls = fitness_class(n_obj)
+    out = []
+    for i, row in enumerate(fit.tolist()):
+        ind = Individual()
+        ind.fitness = cls()
+        ind.fitness.values = tuple(row)
+        ind.fitness.idx = i
+        out.append(ind)
+    return out
+
+
+class NumpyVariation:
+    """The same operators as :class:`Variation`, vectorised over the population (``engine: numpy``).
+
+    Each operator is DEAP's formula applied to whole arrays, with its random
+    numbers drawn from a ``numpy.random.Generator`` (the loop keys it
+    ``SeedSequence([seed, VARY_STREAM, generation])``) instead of Python's
+    ``random``: the same distributions, not the same draws as ``engine: deap``.
+    Arrays are ``(n, n_genes)`` float64; results are clipped to the bounds.
+    """
+
+    def __init__(self, crossover, mutation, lower: np.ndarray, upper: np.ndarray):
+        self.lower = np.asarray(lower, dtype=np.float64)
+        self.upper = np.asarray(upper, dtype=np.float64)
+        if self.lower.shape != self.upper.shape or not np.all(self.upper > self.lower):
+            raise ValueError("encoding bounds: every upper must exceed its lower")
+        self.span = self.upper - self.lower
+        self.cx_cfg, self.mut_cfg = crossover, mutation
+
+    def clip(self, genes: np.ndarray) -> np.ndarray:
+        return np.clip(genes, self.lower, self.upper)
+
+    # ---- mutation -------------------------------------------------------------
+    def mutate(self, x: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Every row mutated: each gene with probability ``indpb``."""
+        m = self.mut_cfg
+        mask = rng.random(x.shape) < m.indpb
+        if m.name == "gaussian":                       # tools.mutGaussian
+            noise = rng.standard_normal(x.shape) * (m.sigma * self.span)
+            return np.where(mask, x + noise, x)
+        if m.name == "polynomial_bounded":             # tools.mutPolynomialBounded
+            rand = rng.random(x.shape)
+            xl, xu, span = self.lower, self.upper, self.span
+            d1 = (x - xl) / span
+            d2 = (xu - x) / span
+            pw = 1.0 / (m.eta + 1.0)
+            lo = rand < 0.5
+            val_lo = 2.0 * rand + (1.0 - 2.0 * rand) * (1.0 - d1) ** (m.eta + 1.0)
+            val_hi = 2.0 * (1.0 - rand) + 2.0 * (rand - 0.5) * (1.0 - d2) ** (m.eta + 1.0)
+            dq = np.where(lo, np.maximum(val_lo, 0.0) ** pw - 1.0,
+                          1.0 - np.maximum(val_hi, 0.0) ** pw)
+            new = np.clip(x + dq * span, xl, xu)
+            return np.where(mask, new, x)
+        raise ValueError(f"unknown mutation {m.name!r}")
+
+    # ---- crossover ------------------------------------------------------------
+    def crossover(self, a: np.ndarray, b: np.ndarray, rng: np.random.Generator):
+        """Rows of ``a`` paired with rows of ``b``: two children arrays."""
+        c = self.cx_cfg
+        if c.name == "blend":                          # tools.cxBlend
+            gamma = (1.0 + 2.0 * c.alpha) * rng.random(a.shape) - c.alpha
+            return (1.0 - gamma) * a + gamma * b, gamma * a + (1.0 - gamma) * b
+        if c.name == "sbx":                            # tools.cxSimulatedBinaryBounded
+            do = rng.random(a.shape) <= 0.5
+            rand = rng.random(a.shape)
+            swap = rng.random(a.shape) <= 0.5
+            m = do & (np.abs(a - b) > 1e-14)
+            x1, x2 = np.minimum(a, b), np.maximum(a, b)
+            d = np.where(m, x2 - x1, 1.0)
+            xl, xu, eta = self.lower, self.upper, c.eta
+            pw = 1.0 / (eta + 1.0)
+
+            def beta_q(beta):
+                alpha = 2.0 - beta ** -(eta + 1.0)
+                inner = np.where(rand <= 1.0 / alpha, rand * alpha, 1.0 / (2.0 - rand * alpha))
+                return inner ** pw
+
+            c1 = 0.5 * (x1 + x2 - beta_q(1.0 + 2.0 * (x1 - xl) / d) * d)
+            c2 = 0.5 * (x1 + x2 + beta_q(1.0 + 2.0 * (xu - x2) / d) * d)
+            c1, c2 = np.clip(c1, xl, xu), np.clip(c2, xl, xu)
+            na = np.where(m, np.where(swap, c2, c1), a)
+            nb = np.where(m, np.where(swap, c1, c2), b)
+            return na, nb
+        raise ValueError(f"unknown crossover {c.name!r}")
+
+    # ---- DEAP's varAnd / varOr on arrays ------------------------------------------
+    def var_and(self, x: np.ndarray, cxpb: float, mutpb: float,
+                rng: np.random.Generator) -> np.ndarray:
+        """Pairs (0,1), (2,3), ... crossed with prob. cxpb, then each row mutated with prob. mutpb."""
+        x = np.array(x, dtype=np.float64)
+        n = x.shape[0]
+        npair = n // 2
+        do_cx = rng.random(npair) < cxpb
+        i1 = np.arange(0, 2 * npair, 2)[do_cx]
+        if i1.size:
+            x[i1], x[i1 + 1] = self.crossover(x[i1], x[i1 + 1], rng)
+        do_mut = rng.random(n) < mutpb
+        if do_mut.any():
+            x[do_mut] = self.mutate(x[do_mut], rng)
+        return self.clip(x)
+
+    def var_or(self, parents: np.ndarray, lambda_: int, cxpb: float, mutpb: float,
+               rng: np.random.Generator) -> np.ndarray:
+        """``lambda_`` children, each by crossover (first child of two distinct parents),
+        mutation, or copy of a random parent."""
+        n = parents.shape[0]
+        op = rng.random(lambda_)
+        p1 = rng.integers(0, n, lambda_)
+        p2 = (p1 + 1 + rng.integers(0, max(n - 1, 1), lambda_)) % n
+        out = parents[p1].copy()
+        cx = op < cxpb
+        mu = (op >= cxpb) & (op < cxpb + mutpb)
+        if cx.any():
+            out[cx] = self.crossover(parents[p1[cx]], parents[p2[cx]], rng)[0]
+        if mu.any():
+            out[mu] = self.mutate(parents[p1[mu]], rng)
+        return self.clip(out)

@@ -37,12 +37,16 @@ def evaluate(genes, generation):
 
 
 def _cfg(alg, extra=""):
+    alg, _, engine = alg.partition("-")
     if alg == "nsga2":
         extra += "fitness: {mode: multiobjective, objectives: [error, effort]}\n"
-    return parse_experiment(f"population: 12\nalgorithm: {{name: {alg}}}\n{extra}", "t.yaml")
+    eng = f", engine: {engine}" if engine else ""
+    return parse_experiment(f"population: 12\nalgorithm: {{name: {alg}{eng}}}\n{extra}",
+                            "t.yaml")
 
 
-ALGS = ["ga", "mu_plus_lambda", "cmaes", "nsga2"]
+ALGS = ["ga", "mu_plus_lambda", "cmaes", "nsga2", "ga-numpy", "mu_plus_lambda-numpy",
+        "nsga2-numpy"]
 
 
 def _run(cfg, n):
@@ -150,3 +154,32 @@ def test_unknown_operator_is_refused_at_config():
     from neuroevo.errors import UserError
     with pytest.raises(UserError, match="unknown operator 'cx_magic'"):
         parse_experiment("algorithm: {name: ga, crossover: {name: cx_magic}}\n", "t.yaml")
+
+
+@pytest.mark.parametrize("cx", ["blend", "sbx"])
+@pytest.mark.parametrize("mut", ["gaussian", "polynomial_bounded"])
+def test_numpy_operators(cx, mut):
+    """engine: numpy: bounds hold, the mutation rate is indpb, blend keeps the pair's sum."""
+    from neuroevo.operators import NumpyVariation
+    cfg = parse_experiment(f"algorithm: {{name: ga, engine: numpy, crossover: {{name: {cx}}}, "
+                           f"mutation: {{name: {mut}, indpb: 0.2}}}}\n")
+    nv = NumpyVariation(cfg.algorithm.crossover, cfg.algorithm.mutation, LOWER, UPPER)
+    rng = np.random.default_rng(0)
+    x = random_genomes(rng, 400)
+    m = nv.mutate(x, rng)
+    if mut == "polynomial_bounded":                # bounded by construction; gaussian is
+        assert np.all((m >= LOWER) & (m <= UPPER))  # clipped afterwards, as in DEAP's use
+    changed = np.mean(m != x)
+    assert 0.17 < changed < 0.23
+    a, b = nv.crossover(x[:200], x[200:], rng)
+    if cx == "blend":
+        np.testing.assert_allclose(a + b, x[:200] + x[200:], rtol=0, atol=1e-12)
+        assert np.any(a < np.minimum(x[:200], x[200:]))      # blend extends past the parents
+    else:
+        assert np.all((a >= LOWER) & (a <= UPPER) & (b >= LOWER) & (b <= UPPER))
+        assert 0.4 < np.mean(a != x[:200]) < 0.6               # each gene crossed with p 0.5
+    v = nv.var_or(x[:10], 50, 0.5, 0.5, np.random.default_rng(1))
+    assert v.shape == (50, N_GENES) and np.all((v >= LOWER) & (v <= UPPER))
+    # same generator seed, same bits
+    assert np.array_equal(nv.var_and(x, 0.7, 0.9, np.random.default_rng(5)),
+                          nv.var_and(x, 0.7, 0.9, np.random.default_rng(5)))
