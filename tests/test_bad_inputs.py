@@ -130,7 +130,7 @@ def test_genome_file_of_wrong_encoding(capsys, tmp_path):
     exp = tmp_path / "seeded.yaml"
     exp.write_text(TINY + f"initial_genomes: {g}\n")
     _fails(capsys, ["run", exp, "--out", tmp_path / "r"], "initial_genomes:")
-    msg = capsys.readouterr()
+    capsys.readouterr()
     code = main(["run", str(exp), "--out", str(tmp_path / "r2")])
     err = capsys.readouterr().err
     assert code == 2 and "n_inter" in err and "but the experiment uses" in err

@@ -5,10 +5,9 @@ import pathlib
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 
-from neuroevo.cli import build_parser, main
+from neuroevo.cli import main
 from neuroevo.config import experiment_json_schema
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]

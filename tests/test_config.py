@@ -3,7 +3,7 @@ import pathlib
 
 import pytest
 
-from neuroevo.config import (ExperimentConfig, config_hash, experiment_json_schema,
+from neuroevo.config import (ExperimentConfig, config_hash,
                              load_experiment, parse_experiment, resolved_dict, apply_overrides)
 from neuroevo.errors import UserError
 

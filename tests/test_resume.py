@@ -3,9 +3,7 @@
 Tiny runs (population 6, one 0.5 s episode, a small network) so each takes
 well under a second once numba's cache is warm.
 """
-import json
 import os
-import pathlib
 import shutil
 import signal
 import subprocess
