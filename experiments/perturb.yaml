@@ -6,15 +6,15 @@
 #   0.05 N m (+/- 30 %, random sign) arrive about once a second from 1 s on;
 #   RMS error after 0.5 s, so the recovery from every pulse counts.
 #   Generational GA with SBX and bounded polynomial mutation.
-# Takes: about 1 min on 2 cores (63 s measured; 80 generations of 60 x 3 episodes x 6 s).
-# Expect: best cost falls from about 0.65 to about 0.06 (seed 14: 0.647 -> 0.056); RMS
-#   error through the pulses about 0.04 rad (2 deg), bought with a high effort
-#   (about 0.6 pulses per unit-step: co-contraction stiffens the joint).
+# Takes: about 40 s on 2 cores (39 s measured; 200 generations of 60 x 3 episodes x 6 s).
+# Expect: best cost falls from about 0.65 to about 0.045 (seed 14: 0.647 -> 0.0447);
+#   RMS error through the pulses about 0.03 rad (2 deg), bought with a high
+#   effort (about 0.58 pulses per unit-step: co-contraction stiffens the joint).
 name: perturb
 description: Hold 90 deg against torque pulses; GA.
 seed: 14
 population: 60
-generations: 80
+generations: 200
 task:
   name: perturb
   target_deg: 90.0

@@ -6,16 +6,17 @@
 #   per episode) for 6 s; RMS error after 0.5 s, so every transition counts,
 #   plus overshoot. Generational GA, tournament selection, blend crossover,
 #   Gaussian mutation, 2 elites.
-# Takes: about 30 s on 2 cores (32 s measured; 80 generations of 60 x 3 episodes x 6 s).
-# Expect: best cost falls from about 0.88 to about 0.46 (seed 12: 0.883 -> 0.463); the
-#   RMS error over the transitions roughly halves (0.87 -> 0.45 rad) but stays
-#   large: 80 generations find a controller that moves toward the targets, not
-#   one that tracks every 60 deg step. Run longer (--generations 300) for better.
+# Takes: about 40 s on 2 cores (42 s measured; 300 generations of 60 x 3 episodes x 6 s).
+# Expect: best cost falls from about 0.88 to about 0.44 (seed 12: 0.883 -> 0.444); the
+#   RMS error over the transitions halves (0.87 -> 0.44 rad) but stays large:
+#   the controllers found move toward the targets without following every
+#   60 deg step closely. Reaching is the hardest of these tasks; most of the
+#   gain comes in the first 80 generations (0.463 there).
 name: reach
 description: Reach between 60 and 120 deg; generational GA.
 seed: 12
 population: 60
-generations: 80
+generations: 300
 task:
   name: reach
   targets_deg: [60.0, 120.0]
