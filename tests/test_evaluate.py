@@ -152,3 +152,19 @@ def test_import_neuroevo_is_light():
             "assert callable(neuroevo.evaluate); assert neuroevo.Metrics is not None; print('ok')")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr
+
+
+@pytest.mark.parametrize("name", ["hold", "reach", "track", "perturb", "withdraw"])
+def test_every_task_deterministic_across_threads_and_splits(name):
+    from neuroevo.tasks import make_task
+
+    task = make_task({"name": name, "episodes": 2, "duration_s": 1.0, "settle_s": 0.2})
+    g = genes(3, seed=9)
+    whole = neuroevo.evaluate(g, ENC, task, PLANT, 4, 3, threads=min(2, numba.config.NUMBA_NUM_THREADS))
+    one = neuroevo.evaluate(g, ENC, task, PLANT, 4, 3, threads=1)
+    assert_same(whole, one)
+    a = neuroevo.evaluate(g[:1], ENC, task, PLANT, 4, 3, index_offset=0)
+    b = neuroevo.evaluate(g[1:], ENC, task, PLANT, 4, 3, index_offset=1)
+    for f in METRIC_FIELDS:
+        assert np.array_equal(np.concatenate([getattr(a, f), getattr(b, f)]), getattr(whole, f)), f
+    assert not whole.diverged.any()
