@@ -13,8 +13,10 @@ compiles or loads the numba cache) for:
 and the overhead of Dask against local at the same core count,
 ``dask_overhead_1 = dask_1w_s / local_1t_s - 1`` and
 ``dask_overhead_2 = dask_2w_s / local_2t_s - 1`` (target: <= 0.10).
-Each figure is the minimum over ``--repeat`` generations (default 1); the
-cluster start-up and worker warm-up are timed apart (``dask_*_start_s``).  All
+Each figure is the minimum over ``--repeat`` generations (default 2), timed
+round-robin over the four configurations (all four stay up), so that load
+from elsewhere on a shared machine does not fall on one configuration only;
+the start-up and warm-up are timed apart (``*_start_s``).  All
 four results are checked to be identical bit for bit (``identical``).
 
 The last line of output is one JSON object with these keys.
@@ -63,7 +65,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--pop", type=int, default=2000, help="population size (default 2000)")
     ap.add_argument("--episodes", type=int, default=4, help="episodes per individual (default 4)")
     ap.add_argument("--duration", type=float, default=5.0, help="episode length [s] (default 5)")
-    ap.add_argument("--repeat", type=int, default=1, help="generations timed per configuration (min taken)")
+    ap.add_argument("--repeat", type=int, default=2,
+                    help="generations timed per configuration, round-robin (min taken; default 2)")
     ap.add_argument("--seed", type=int, default=0)
     a = ap.parse_args(argv)
     if a.pop < 1 or a.episodes < 1 or a.duration <= 0 or a.repeat < 1:
@@ -84,26 +87,31 @@ def main(argv: list[str] | None = None) -> int:
     res: dict[str, float] = {}
     starts: dict[str, float] = {}  # cluster start + warm-up [s]
     bits: dict[str, bytes] = {}
-    for label, threads in (("local_1t_s", 1), ("local_2t_s", 2)):
-        with LocalBackend(spec, threads=threads) as be:
+    backends: dict[str, object] = {}
+    try:
+        for label, threads in (("local_1t_s", 1), ("local_2t_s", 2)):
+            be = backends[label] = LocalBackend(spec, threads=threads)
             t0 = time.perf_counter()
             be.evaluate(warm, 1)
-            warm_s = time.perf_counter() - t0
-            res[label], m = _time_generation(be, genes, a.repeat)
-        bits[label] = _bits(m)
-        print(f"{label:12s} {res[label]:8.3f} s   (warm-up {warm_s:.2f} s)", flush=True)
-
-    for label, workers in (("dask_1w_s", 1), ("dask_2w_s", 2)):
-        t0 = time.perf_counter()
-        with DaskBackend(spec, workers=workers, threads_per_worker=1) as be:
+            starts[label.replace("_s", "_start_s")] = round(time.perf_counter() - t0, 3)
+        for label, workers in (("dask_1w_s", 1), ("dask_2w_s", 2)):
+            t0 = time.perf_counter()
+            be = backends[label] = DaskBackend(spec, workers=workers, threads_per_worker=1)
             be.warm(genes, 1)
-            start_s = time.perf_counter() - t0
-            starts[label.replace("_s", "_start_s")] = round(start_s, 3)
-            res[label], m = _time_generation(be, genes, a.repeat)
-            n_batches = len(be.batches(a.pop))
-        bits[label] = _bits(m)
-        print(f"{label:12s} {res[label]:8.3f} s   (cluster start + warm-up {start_s:.2f} s, "
-              f"{n_batches} batches)", flush=True)
+            starts[label.replace("_s", "_start_s")] = round(time.perf_counter() - t0, 3)
+        # round-robin over the configurations, so that a burst of load from
+        # elsewhere on the machine does not fall on one configuration only
+        for r in range(a.repeat):
+            for label, be in backends.items():
+                t, m = _time_generation(be, genes, 1)
+                res[label] = min(res.get(label, float("inf")), t)
+                bits.setdefault(label, _bits(m))
+                extra = f", {len(be.batches(a.pop))} batches" if isinstance(be, DaskBackend) else ""
+                print(f"round {r + 1}  {label:12s} {t:8.3f} s   (start + warm-up "
+                      f"{starts[label.replace('_s', '_start_s')]:.2f} s{extra})", flush=True)
+    finally:
+        for be in reversed(list(backends.values())):  # LIFO: each cluster restores the log level it found
+            be.close()
 
     res["dask_overhead_1"] = res["dask_1w_s"] / res["local_1t_s"] - 1.0
     res["dask_overhead_2"] = res["dask_2w_s"] / res["local_2t_s"] - 1.0
