@@ -21,7 +21,7 @@ from neuroevo import runlog
 TINY = """\
 name: tiny
 seed: 5
-population: 6
+population: {pop}
 generations: {gens}
 encoding: {{name: direct, params: {{n_cmd: 2, n_inter: 2}}}}
 task: {{name: hold, episodes: 1, duration_s: {dur}, settle_s: 0.2}}
@@ -29,12 +29,15 @@ algorithm: {alg}
 checkpoint: {{interval: {interval}, keep: 3}}
 """
 
-ALGS = {"ga": "{name: ga, elitism: 1}", "cmaes": "{name: cmaes, sigma: 0.2}"}
+ALGS = {"ga": "{name: ga, elitism: 1}", "cmaes": "{name: cmaes, sigma: 0.2}",
+        "ga_numpy": "{name: ga, elitism: 1, engine: numpy}",
+        "nsga2": "{name: nsga2}\nfitness: {mode: multiobjective, objectives: [error, effort]}"}
 
 
 def tiny(gens, alg="ga", interval=1, dur=0.5, extra=""):
-    return parse_experiment(TINY.format(gens=gens, alg=ALGS[alg], interval=interval, dur=dur)
-                            + extra, "tiny.yaml")
+    pop = 8 if alg == "nsga2" else 6          # NSGA-II wants a multiple of 4
+    return parse_experiment(TINY.format(gens=gens, alg=ALGS[alg], interval=interval, dur=dur,
+                                        pop=pop) + extra, "tiny.yaml")
 
 
 def _log_stats(run_dir):
@@ -57,7 +60,7 @@ def _same(a_dir, b_dir, a_evo=None, b_evo=None):
     assert _log_stats(a_dir) == _log_stats(b_dir)
 
 
-@pytest.mark.parametrize("alg", ["ga", "cmaes"])
+@pytest.mark.parametrize("alg", ["ga", "cmaes", "ga_numpy", "nsga2"])
 @pytest.mark.parametrize("interval", [1, 2])
 def test_straight_equals_k_plus_resume(tmp_path, alg, interval):
     n = 5
@@ -145,7 +148,7 @@ def test_sigkill_mid_run_then_resume(tmp_path, delay):
     """
     n = 40
     exp = tmp_path / "tiny.yaml"
-    exp.write_text(TINY.format(gens=n, alg=ALGS["ga"], interval=1, dur=1.0))
+    exp.write_text(TINY.format(gens=n, alg=ALGS["ga"], interval=1, dur=1.0, pop=6))
     straight = start_run(parse_experiment(exp.read_text(), str(exp)), tmp_path / "a",
                          progress=False)
     env = dict(os.environ)
