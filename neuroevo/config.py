@@ -476,8 +476,34 @@ def _node_at(root, loc):
     return node, key_node, path, True
 
 
+_UNION_TAGS: Optional[frozenset] = None
+
+
+def _union_tags() -> frozenset:
+    """Every tag of every tagged union in the schema (names pydantic puts in error locations)."""
+    global _UNION_TAGS
+    if _UNION_TAGS is None:
+        tags = set()
+
+        def walk(node):
+            if isinstance(node, dict):
+                tags.update(node.get("discriminator", {}).get("mapping", {}))
+                for v in node.values():
+                    walk(v)
+            elif isinstance(node, list):
+                for v in node:
+                    walk(v)
+        walk(experiment_json_schema())
+        _UNION_TAGS = frozenset(tags)
+    return _UNION_TAGS
+
+
 def _is_union_tag(node, el) -> bool:
-    """True if ``el`` is the value of this mapping's ``name`` key (a pydantic union tag)."""
+    """True if ``el`` is the value of this mapping's ``name`` key (a pydantic union tag),
+    or a union tag the mapping does not name (a default inserted before validation)."""
+    if isinstance(node, yaml.MappingNode) and not any(
+            isinstance(k, yaml.ScalarNode) and k.value == "name" for k, _ in node.value):
+        return el in _union_tags()
     if isinstance(node, yaml.MappingNode):
         for k, v in node.value:
             if isinstance(k, yaml.ScalarNode) and k.value == "name" and \
@@ -502,7 +528,8 @@ def _clean_loc(loc, data) -> list:
                 cur = cur[el]
                 continue
             if isinstance(el, str) and (cur.get("name") == el or el in _TAG_MEMBERS
-                                        or el.startswith(("tagged-union", "function-"))):
+                                        or el.startswith(("tagged-union", "function-"))
+                                        or ("name" not in cur and el in _union_tags())):
                 continue
             out.append(el)
             cur = None
@@ -580,11 +607,45 @@ def _format_error(err: dict, data, root, source: str) -> str:
         loc = (loc + prefix) if loc else prefix
         desc = m.group(2)
     if err["type"] == "extra_forbidden" and loc:
-        desc = f"unknown key {str(loc[-1])!r}"
+        desc = f"unknown key {str(loc[-1])!r}" + _allowed_keys_hint(loc, data)
     line = _line_of(root, loc)
     path = ".".join(str(p) for p in loc) or "(top level)"
     where = f"{source}:{line}" if line is not None else source
     return f"{where}: {path}: {desc}"
+
+
+def _allowed_keys_hint(loc, data) -> str:
+    """`` (did you mean 'x'? expected one of: ...)`` for an unknown key at ``loc``."""
+    import difflib
+    try:
+        schema = experiment_json_schema()
+        defs = schema.get("$defs", {})
+
+        def resolve(node):
+            while isinstance(node, dict) and "$ref" in node:
+                node = defs[node["$ref"].split("/")[-1]]
+            return node
+
+        node, cur = resolve(schema), data
+        for key in loc[:-1]:
+            node = resolve(node.get("properties", {}).get(str(key), {}))
+            cur = cur.get(key) if isinstance(cur, dict) else None
+            members = node.get("oneOf") or node.get("anyOf")
+            if members:                      # a tagged union: the member named by 'name'
+                tag = cur.get("name") if isinstance(cur, dict) else None
+                mapping = node.get("discriminator", {}).get("mapping", {})
+                if tag in mapping:
+                    node = resolve({"$ref": mapping[tag]})
+                else:
+                    node = next((resolve(m) for m in members if "properties" in resolve(m)), {})
+        keys = sorted(node.get("properties", {}))
+    except Exception:  # noqa: BLE001 - a hint only
+        return ""
+    if not keys:
+        return ""
+    close = difflib.get_close_matches(str(loc[-1]), keys, n=1)
+    hint = f"did you mean {close[0]!r}? " if close else ""
+    return f" ({hint}expected one of: {', '.join(keys)})"
 
 
 def _line_of(root, loc) -> Optional[int]:

@@ -84,3 +84,13 @@ def test_overrides_and_hash():
     # generations does not change results: same hash; population does
     assert config_hash(ExperimentConfig.model_validate(d3)) == config_hash(cfg)
     assert config_hash(cfg2) != config_hash(cfg)
+
+
+def test_unknown_key_suggests_the_close_one():
+    msg = _err("algorithm:\n  name: ga\n  mutaton: {name: gaussian}\n")
+    assert "did you mean 'mutation'?" in msg and "expected one of: crossover, cxpb" in msg
+    msg = _err("encoding:\n  params: {n_intr: 3}\n")
+    assert msg.startswith("x.yaml:2: encoding.params.n_intr: unknown key 'n_intr' "
+                          "(did you mean 'n_inter'?")
+    msg = _err("task:\n  name: reach\n  segmnt_s: 2\n")
+    assert msg.startswith("x.yaml:3: task.segmnt_s: unknown key") and "'segment_s'" in msg
