@@ -149,7 +149,11 @@ def cmd_inspect(args) -> int:
         print(json.dumps(info, sort_keys=True))
     else:
         for k, v in info.items():
-            if isinstance(v, dict):
+            if k == "pareto_front":
+                lo = [min(row[i] for row in v) for i in range(len(v[0]))] if v else []
+                v = f"{len(v)} non-dominated individuals; per-objective minima " + \
+                    ", ".join(f"{x:.4g}" for x in lo)
+            elif isinstance(v, dict):
                 v = ", ".join(f"{kk}={vv:.6g}" if isinstance(vv, float) else f"{kk}={vv}"
                               for kk, vv in v.items())
             print(f"{k:24s} {v}")

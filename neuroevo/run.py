@@ -377,7 +377,7 @@ def inspect_run(run_dir, warn: Optional[Callable[[str], None]] = None) -> dict:
     hof = arrays["hof_genes"]
     best = hof[0]
     last = st["logbook"][-1] if st["logbook"] else {}
-    return {
+    info = {
         "run_dir": str(run_dir),
         "checkpoint": f"{ck.CKPT_DIR}/{path.name}",
         "generation": int(meta["generation"]),
@@ -392,3 +392,15 @@ def inspect_run(run_dir, warn: Optional[Callable[[str], None]] = None) -> dict:
         "config_hash": meta["config_hash"],
         "code_version": meta["code_version"].get("sha256"),
     }
+    fit_cfg = meta["config"].get("fitness", {})
+    if fit_cfg.get("mode") == "multiobjective":
+        f = np.asarray(arrays["pop_fit"], dtype=np.float64)
+        le = (f[:, None, :] <= f[None, :, :]).all(axis=2)
+        lt = (f[:, None, :] < f[None, :, :]).any(axis=2)
+        dominated = (le & lt).any(axis=0)            # some j dominates i
+        front = f[~dominated]
+        names = fit_cfg.get("objectives") or [
+            t for t in FITNESS_TERMS if fit_cfg.get("weights", {}).get(t, 0) > 0]
+        info["objectives"] = list(names)
+        info["pareto_front"] = front[np.lexsort(front.T[::-1])].tolist()
+    return info

@@ -154,3 +154,20 @@ def test_demo_subcommand(capsys, tmp_path):
     assert main(["demo", "--out", str(out), "--generations", "1", "--no-progress"]) == 0
     assert "continued the run" in capsys.readouterr().err
     assert not (tmp_path / "demo-2").exists()
+
+
+def test_inspect_nsga2_reports_the_front(capsys, tmp_path):
+    exp = tmp_path / "mo.yaml"
+    exp.write_text(TINY.replace("population: 6", "population: 8")
+                   + "algorithm: {name: nsga2}\n"
+                   + "fitness: {mode: multiobjective, objectives: [error, effort]}\n")
+    assert main(["run", str(exp), "--out", str(tmp_path / "r"), "--no-progress"]) == 0
+    capsys.readouterr()
+    info = _inspect(capsys, tmp_path / "r")
+    assert info["objectives"] == ["error", "effort"]
+    front = info["pareto_front"]
+    assert 1 <= len(front) <= 8 and all(len(p) == 2 for p in front)
+    # no point of the front dominates another
+    for a in front:
+        for b in front:
+            assert not (all(x <= y for x, y in zip(a, b)) and any(x < y for x, y in zip(a, b)))
