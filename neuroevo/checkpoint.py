@@ -88,14 +88,22 @@ def _fsync_dir(folder: pathlib.Path) -> None:
         os.close(fd)
 
 
+_CODE_VERSION: Optional[dict] = None
+
+
 def code_version() -> dict:
     """``{"package": version, "sources": {relpath: sha256}, "sha256": combined}``.
+
+    Computed once per process (the code this process runs), then reused.
 
     The sources are the files that decide results (plant, genomes, the
     closed-loop kernel, tasks, the loop, algorithms, operators, fitness).
     ``neuroevo/config.py`` is not among them: its defaults reach the results
     only through the resolved config, whose hash is checked on its own.
     """
+    global _CODE_VERSION
+    if _CODE_VERSION is not None:
+        return json.loads(json.dumps(_CODE_VERSION))
     from importlib.metadata import PackageNotFoundError, version
     try:
         pkg = version("neuroevo")
@@ -109,7 +117,8 @@ def code_version() -> dict:
         for f in paths:
             files[f.relative_to(root).as_posix()] = hashlib.sha256(f.read_bytes()).hexdigest()
     combined = hashlib.sha256(json.dumps([pkg, sorted(files.items())]).encode()).hexdigest()
-    return {"package": pkg, "sources": files, "sha256": combined}
+    _CODE_VERSION = {"package": pkg, "sources": files, "sha256": combined}
+    return json.loads(json.dumps(_CODE_VERSION))
 
 
 def _name(generation: int) -> str:
