@@ -282,3 +282,15 @@ def test_bad_population_is_one_user_error(cluster2):
             be.evaluate(g, 0)
         with pytest.raises(UserError, match="expected"):
             be.evaluate(g[:, :10], 0)
+
+
+def test_scheduler_without_workers_is_a_user_error():
+    cluster = distributed.LocalCluster(n_workers=0, processes=True, dashboard_address=":0",
+                                       silence_logs=logging.ERROR)
+    try:
+        with DaskBackend(SPEC, scheduler=cluster.scheduler_address, worker_timeout=1.0) as be:
+            with pytest.raises(UserError, match="no Dask worker joined") as ei:
+                be.evaluate(_genes(2, seed=0), 0)
+        assert cluster.scheduler_address in str(ei.value)
+    finally:
+        cluster.close()
