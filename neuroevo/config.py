@@ -415,7 +415,7 @@ class ExperimentConfig(_Strict):
 
 
 #: Keys that may differ between a run and its resume without changing results.
-RESULT_NEUTRAL_KEYS = ("generations", "output", "backend", "description")
+RESULT_NEUTRAL_KEYS = ("generations", "output", "backend", "description", "checkpoint", "name")
 
 
 def resolved_dict(cfg: ExperimentConfig) -> dict:

@@ -13,7 +13,7 @@ generation by generation: after each generation the run log gets its record;
 every ``checkpoint.interval`` generations (and after the last) a checkpoint is
 written.  ``resume`` refuses a config whose result-affecting keys differ from
 the checkpoint's (``config.RESULT_NEUTRAL_KEYS`` may differ: generations,
-backend, output) or a different code version, naming what changed, unless
+backend, checkpoint, output, name, description) or a different code version, naming what changed, unless
 ``force``.
 """
 from __future__ import annotations
@@ -73,7 +73,8 @@ def _save_config(run_dir: pathlib.Path, cfg: ExperimentConfig) -> None:
     d = resolved_dict(cfg)
     d["output"] = None      # the run folder holds no paths of its own location
     header = ("# Resolved experiment of this run (defaults filled in). `neuroevo resume`\n"
-              "# reads this file; keys other than generations/backend/output must not change.\n")
+              "# reads this file; only generations, backend, checkpoint, output, name and\n"
+              "# description may change between a run and its resume.\n")
     ck.atomic_write_bytes(run_dir / CONFIG_YAML,
                           (header + yaml.safe_dump(d, sort_keys=False)).encode())
     ck.atomic_write_bytes(run_dir / CONFIG_JSON,

@@ -94,3 +94,41 @@ def test_unknown_key_suggests_the_close_one():
                           "(did you mean 'n_inter'?")
     msg = _err("task:\n  name: reach\n  segmnt_s: 2\n")
     assert msg.startswith("x.yaml:3: task.segmnt_s: unknown key") and "'segment_s'" in msg
+
+
+# ---- any input: a config or one UserError line, never another exception ------------
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+_KEYS = ["name", "seed", "population", "generations", "plant", "encoding", "task", "fitness",
+         "algorithm", "checkpoint", "backend", "output", "mode", "weights", "error", "sigma",
+         "mutation", "crossover", "selection", "params", "n_inter", "episodes", "duration_s",
+         "lambda", "elitism", "engine", "interval", "mass_kg", "k_w", "objectives", "bogus"]
+_NAMES = ["ga", "cmaes", "nsga2", "mu_plus_lambda", "gaussian", "sbx", "blend", "tournament",
+          "hold", "reach", "direct", "local", "dask", "numpy", "weighted", "xyz"]
+_scalar = st.one_of(st.none(), st.booleans(), st.integers(-5, 5000),
+                    st.floats(allow_nan=True, allow_infinity=True), st.sampled_from(_NAMES),
+                    st.text(max_size=5))
+_value = st.recursive(_scalar, lambda c: st.one_of(
+    st.lists(c, max_size=3), st.dictionaries(st.sampled_from(_KEYS), c, max_size=4)),
+    max_leaves=12)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.dictionaries(st.sampled_from(_KEYS), _value, max_size=6))
+def test_any_input_gives_config_or_one_line_error(data):
+    from neuroevo.config import validate_dict
+    try:
+        validate_dict(data, "h.yaml")
+    except UserError as exc:
+        msg = str(exc)
+        assert msg.startswith("h.yaml") and "\n" not in msg and len(msg) < 2000
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.text(alphabet=st.sampled_from(list("abc:- \n\t{}[],'\"&*!|>#%@`0123.\x00\u00e9")),
+               max_size=60))
+def test_any_yaml_text_gives_config_or_one_line_error(text):
+    try:
+        parse_experiment(text, "h.yaml")
+    except UserError as exc:
+        assert str(exc).startswith("h.yaml") and "\n" not in str(exc)

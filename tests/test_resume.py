@@ -189,3 +189,15 @@ def test_resume_before_first_checkpoint_starts_over(tmp_path, capsys):
     resume_run(tmp_path / "b", progress=False)
     assert "no checkpoint yet" in capsys.readouterr().err
     _same(tmp_path / "a", tmp_path / "b")
+
+
+def test_checkpoint_interval_may_change_on_resume(tmp_path):
+    start_run(tiny(5), tmp_path / "a", progress=False)
+    start_run(tiny(2), tmp_path / "b", progress=False)
+    y = tmp_path / "b" / "config.resolved.yaml"
+    text = y.read_text()
+    assert "interval: 1" in text
+    y.write_text(text.replace("interval: 1", "interval: 2"))
+    resume_run(tmp_path / "b", generations=5, progress=False)
+    _same(tmp_path / "a", tmp_path / "b")
+    assert [g for g, _ in ck.list_checkpoints(tmp_path / "b")][-2:] == [3, 4]
