@@ -9,8 +9,8 @@ arithmetic.
 The on-disk cache: numba keys a cached kernel on its own source file only, so
 a kernel whose callee (in another file) changed would load stale machine code.
 Importing this module therefore points numba's cache at a folder named by a
-hash of every source file of ``plant``, ``genomes`` and ``neuroevo``
-(``source_hash()``), unless the user set ``NUMBA_CACHE_DIR``.  Import it before
+hash of the kernel sources (``source_hash()``), unless the user set
+``NUMBA_CACHE_DIR``.  Import it before
 any ``njit(cache=True)`` decoration (each package's ``__init__`` does).
 """
 
@@ -27,12 +27,21 @@ _PACKAGES = ("plant", "genomes", "neuroevo")
 
 
 def source_hash() -> str:
-    """sha256 (hex) of the project's Python sources, in a fixed order."""
+    """sha256 (hex) of the sources compiled into kernels, in a fixed order.
+
+    Every file of ``plant`` and ``genomes`` (their module constants are frozen
+    into the machine code), and the ``neuroevo`` modules that define kernels
+    (those whose text contains ``njit``); editing the CLI or the plots does
+    not invalidate the cache.
+    """
     h = hashlib.sha256()
     for pkg in _PACKAGES:
         for path in sorted((_ROOT / pkg).glob("*.py")):
+            text = path.read_bytes()
+            if pkg == "neuroevo" and b"njit" not in text:
+                continue
             h.update(f"{pkg}/{path.name}\0".encode())
-            h.update(path.read_bytes())
+            h.update(text)
             h.update(b"\0")
     return h.hexdigest()
 
