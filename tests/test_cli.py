@@ -133,8 +133,9 @@ def test_resume_on_dask_gives_the_same_bits(capsys, tmp_path):
     assert main(["run", str(exp), "--out", str(tmp_path / "a"), "--no-progress"]) == 0
     assert main(["run", str(exp), "--out", str(tmp_path / "b"), "--generations", "1",
                  "--no-progress"]) == 0
-    assert main(["resume", str(tmp_path / "b"), "--generations", "3", "--backend", "dask",
-                 "--workers", "2", "--no-progress"]) == 0
+    code = main(["resume", str(tmp_path / "b"), "--generations", "3", "--backend", "dask",
+                 "--workers", "2", "--no-progress"])
+    assert code == 0, capsys.readouterr().err
     capsys.readouterr()
     a, b = _inspect(capsys, tmp_path / "a"), _inspect(capsys, tmp_path / "b")
     assert a["best_genome_sha256"] == b["best_genome_sha256"]
