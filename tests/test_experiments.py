@@ -54,3 +54,19 @@ def test_schema_file_is_current():
     committed = json.loads((ROOT / "experiments" / "schema.json").read_text())
     assert committed == json.loads(json.dumps(experiment_json_schema())), \
         "regenerate it: neuroevo schema --out experiments/schema.json"
+
+
+def test_schema_checks_files_as_an_editor_would():
+    """The committed JSON Schema (what the YAML language server reads) accepts every
+    experiment and rejects an unknown operator and an unknown key."""
+    import jsonschema
+    import yaml
+    schema = json.loads((ROOT / "experiments" / "schema.json").read_text())
+    jsonschema.Draft7Validator.check_schema(schema)
+    v = jsonschema.Draft7Validator(schema)
+    for path in EXPERIMENTS:
+        errors = [e.message for e in v.iter_errors(yaml.safe_load(path.read_text()))]
+        assert not errors, (path.name, errors[:2])
+    for bad in ("unknown_operator.yaml", "unknown_key.yaml", "negative_population.yaml"):
+        data = yaml.safe_load((ROOT / "tests" / "bad_inputs" / bad).read_text())
+        assert list(v.iter_errors(data)), bad
