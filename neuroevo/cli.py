@@ -227,7 +227,10 @@ def cmd_demo(args) -> int:
 # ---------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="neuroevo", description="Evolve pulse-coded (spiking) controllers for a "
-                "single-joint limb driven by two motor-unit muscles.")
+                "single-joint limb driven by two motor-unit muscles.",
+                epilog="Exit status: 0 success; 2 user error (bad or missing file, key, type, "
+                "range or name; refused resume), one line on stderr; 1 internal error. "
+                "Example: neuroevo run experiments/demo.yaml --out runs/d1 --generations 20")
     sub = p.add_subparsers(dest="cmd", metavar="SUBCOMMAND", parser_class=_Parser)
     sub.required = True
 
