@@ -57,6 +57,13 @@ class RunResult:
 def _build(cfg: ExperimentConfig, encoding=None, evaluator=None):
     """``(encoding, backend)`` of a config; ``encoding``/``evaluator`` may be injected (tests)."""
     from neuroevo import backends
+    encoding, spec = _prepare(cfg, encoding)
+    return encoding, backends.make_backend(cfg.backend, spec, evaluator=evaluator)
+
+
+def _prepare(cfg: ExperimentConfig, encoding=None):
+    """``(encoding, EvalSpec)`` of a config, before any backend is started."""
+    from neuroevo import backends
     if encoding is None:
         plant_params = resolve_plant(cfg)
         encoding = resolve_encoding(cfg, plant_params)
@@ -65,8 +72,7 @@ def _build(cfg: ExperimentConfig, encoding=None, evaluator=None):
         spec = backends.build_spec(encoding, cfg.task, plant_params, cfg.seed)
     else:
         spec = backends.spec_from_config(cfg)
-    backend = backends.make_backend(cfg.backend, spec, evaluator=evaluator)
-    return encoding, backend
+    return encoding, spec
 
 
 def _save_config(run_dir: pathlib.Path, cfg: ExperimentConfig) -> None:
@@ -241,16 +247,15 @@ def start_run(cfg: ExperimentConfig, run_dir=None, *, progress: Optional[bool] =
 def _fresh_in(run_dir, cfg, progress, encoding, evaluator, log, on_generation,
               resume_log=True) -> RunResult:
     """Run ``cfg`` from generation 0 in ``run_dir`` (a log already there is emptied)."""
-    encoding, backend = _build(cfg, encoding, evaluator)
+    from neuroevo import backends
+    encoding, spec = _prepare(cfg, encoding)
+    initial = _initial_genomes(cfg, encoding)
+    backend = backends.make_backend(cfg.backend, spec, evaluator=evaluator)
     try:
         run_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise UserError(f"{run_dir}: cannot create the run folder ({exc.strerror})") from None
-    try:
-        initial = _initial_genomes(cfg, encoding)
-    except BaseException:
         backend.close()
-        raise
+        raise UserError(f"{run_dir}: cannot create the run folder ({exc.strerror})") from None
     _save_config(run_dir, cfg)
     lower, upper = _bounds(encoding)
     evo = Evolution(cfg, lower, upper, encoding.random_genomes, backend.evaluate,

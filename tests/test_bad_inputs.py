@@ -130,6 +130,7 @@ def test_genome_file_of_wrong_encoding(capsys, tmp_path):
     exp = tmp_path / "seeded.yaml"
     exp.write_text(TINY + f"initial_genomes: {g}\n")
     _fails(capsys, ["run", exp, "--out", tmp_path / "r"], "initial_genomes:")
+    assert not (tmp_path / "r").exists()
     capsys.readouterr()
     code = main(["run", str(exp), "--out", str(tmp_path / "r2")])
     err = capsys.readouterr().err
