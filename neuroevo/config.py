@@ -11,10 +11,11 @@ Top-level keys (all optional; the embedded defaults give a small hold run)::
     population: 40                 # individuals per generation
     generations: 20                # evaluated generations (generation 0 = initial population)
     plant: {}                      # overrides of plant.PlantParams (flat keys, units in names)
-    encoding: {name: direct, params: {}}
+    encoding: {name: direct, params: {...}}   # one model per genomes.ENCODINGS entry (its Params)
     task: {name: hold, ...}        # neuroevo.tasks.TaskConfig (discriminated on name)
-    fitness: {mode: weighted, weights: {error: 1.0, ...}}
-    algorithm: {name: ga, ...}     # ga | mu_plus_lambda | cmaes | nsga2
+    fitness: {mode: weighted, weights: {error: 1.0, ...}}   # or multiobjective + objectives
+    algorithm: {name: ga, ...}     # ga | mu_plus_lambda | cmaes | nsga2, operators by name;
+                                   # engine: deap (default) | numpy (vectorised variation)
     checkpoint: {interval: 1, keep: 3}
     backend: {name: local, threads: null}   # or {name: dask, scheduler, workers, batch_size}
     output: null                   # run folder; default runs/<name>
@@ -25,6 +26,10 @@ a validation error is turned into one line
 ``FILE:LINE: key.path: what was expected`` (the line found by walking the
 composed YAML node tree along the pydantic error location) and raised as
 :class:`neuroevo.errors.UserError`.
+
+Keys that do not change results (``RESULT_NEUTRAL_KEYS``: generations, output,
+backend, description, checkpoint, name) are left out of :func:`config_hash`, so
+they may change between a run and its resume.
 
 Units: ``sigma`` of Gaussian mutation and of CMA-ES is a fraction of each gene's
 range ``upper - lower`` (CMA-ES works in the unit cube, see ``neuroevo.algorithms``).
