@@ -58,6 +58,10 @@ def _overrides(args) -> dict:
     if getattr(args, "seed", None) is not None:
         ov["seed"] = args.seed
     backend = getattr(args, "backend", None)
+    if backend is None and (getattr(args, "scheduler", None) or getattr(args, "workers", None) is not None):
+        backend = "dask"  # --scheduler / --workers only make sense on dask
+    if backend == "local" and (getattr(args, "scheduler", None) or getattr(args, "workers", None) is not None):
+        raise UserError("--scheduler and --workers need --backend dask, not --backend local")
     if backend == "local":
         ov["backend"] = {"name": "local"}
         if args.threads is not None:
@@ -102,8 +106,9 @@ def _summary(res) -> None:
 
 def cmd_resume(args) -> int:
     from neuroevo.run import resume_run
-    ov = _overrides(argparse.Namespace(backend=args.backend or (
-        "local" if args.threads is not None else None), threads=args.threads,
+    implied = "dask" if (args.scheduler or args.workers is not None) else (
+        "local" if args.threads is not None else None)
+    ov = _overrides(argparse.Namespace(backend=args.backend or implied, threads=args.threads,
         scheduler=args.scheduler, workers=args.workers))
     res = resume_run(args.run_dir, generations=args.generations, force=args.force,
                      backend=ov.get("backend"), progress=args.progress)

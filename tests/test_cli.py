@@ -172,3 +172,16 @@ def test_inspect_nsga2_reports_the_front(capsys, tmp_path):
     for a in front:
         for b in front:
             assert not (all(x <= y for x, y in zip(a, b)) and any(x < y for x, y in zip(a, b)))
+
+
+def test_scheduler_or_workers_imply_dask_and_conflict_with_local(capsys):
+    import argparse
+
+    from neuroevo.cli import _overrides
+    ns = argparse.Namespace(backend=None, scheduler=None, workers=3, threads=None)
+    assert _overrides(ns)["backend"] == {"name": "dask", "workers": 3}
+    ns = argparse.Namespace(backend=None, scheduler="tcp://127.0.0.1:8786", workers=None, threads=None)
+    assert _overrides(ns)["backend"] == {"name": "dask", "scheduler": "tcp://127.0.0.1:8786"}
+    assert main(["run", "experiments/demo.yaml", "--backend", "local", "--workers", "2"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--backend dask" in err[0]
