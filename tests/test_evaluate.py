@@ -148,8 +148,9 @@ def test_import_neuroevo_is_light():
     import subprocess
     import sys
 
-    code = ("import sys, neuroevo; assert 'numba' not in sys.modules, 'numba imported'; "
-            "assert callable(neuroevo.evaluate); assert neuroevo.Metrics is not None; print('ok')")
+    code = ("import sys, neuroevo; assert 'neuroevo.closed_loop' not in sys.modules, 'kernels imported'; "
+            "assert callable(neuroevo.evaluate); assert neuroevo.Metrics is not None; "
+            "assert 'neuroevo.closed_loop' not in sys.modules; print('ok')")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr
 
