@@ -282,7 +282,9 @@ def plant_step(pj, pmu, pm, js, ms, mo, sens, pulses, ext_torque):
     theta = theta0 + s1  # seed: theta = theta_0 + s1
     omega = s2
     limit = 0.0
-    if theta < 0.0:  # hard range limit (addition, seed-notes item 11)
+    if not (math.isfinite(theta) and math.isfinite(omega)):
+        pass  # a blown-up step stays visible to the caller (never clamped into range)
+    elif theta < 0.0:  # hard range limit (addition, seed-notes item 11)
         theta = 0.0
         if omega < 0.0:
             omega = 0.0

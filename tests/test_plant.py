@@ -350,3 +350,10 @@ def test_bad_inputs_are_refused():
         simulate(P, np.zeros((10, P.n_mu), dtype=bool), 4.0)
     with pytest.raises(ValueError, match="ext_torque"):
         simulate_batch(P, np.zeros((2, 10, P.n_mu), dtype=bool), 1.0, ext_torque=np.zeros(3))
+
+
+def test_a_blown_up_step_is_not_hidden_by_the_range_limit():
+    js, ms, mo, s = fresh_state(1.0)
+    plant_step(PJ, PMU, PM, js, ms, mo, s, np.zeros(P.n_mu, np.uint8), np.inf)
+    assert not (math.isfinite(js[L.JS_THETA]) and math.isfinite(js[L.JS_OMEGA]))
+    assert js[L.JS_LIMIT] == 0.0
