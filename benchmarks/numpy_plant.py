@@ -161,8 +161,8 @@ def _geometry(theta, pj):
     l2 = np.where(top, L2 - L3, np.where(bottom, L2 + L3, L2 * s_t / spsi))  # seed (3d) + limits
     dphi = -0.5 * (1.0 + 2.0 * rho1 / (1.0 + rho1 * rho1 + (1.0 - rho1 * rho1) * np.cos(PI - theta)))  # seed (47a)
     dpsi = 0.5 * (1.0 + 2.0 * rho3 / (1.0 + rho3 * rho3 + (1.0 - rho3 * rho3) * np.cos(theta)))  # seed (47b)
-    dl1 = L2 * (np.cos(theta) / sphi - s_t * cphi / (sphi * sphi) * dphi)  # seed (47c)
-    dl2 = -L2 * (np.cos(PI - theta) / spsi + s_pt * cpsi / (spsi * spsi) * dpsi)  # seed (47d)
+    dl1 = L1 * L2 * s_t / l1  # seed (47c), the kernel's equivalent form (plant.geometry)
+    dl2 = -L2 * L3 * s_t / l2  # seed (47d), likewise
     dl1 = np.where(end, 0.0, dl1)  # seed V.C: zero at the range ends
     dl2 = np.where(end, 0.0, dl2)
     return sphi, cphi, spsi, cpsi, l1, l2, dl1, dl2, dphi, dpsi

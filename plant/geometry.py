@@ -65,10 +65,29 @@ def angle_derivatives(theta, rho1, rho3):
 
 
 @law
-def length_derivatives(theta, L2, sphi, cphi, spsi, cpsi, dphi, dpsi):
-    """``(dl1/dtheta, dl2/dtheta)`` [m/rad]; zero at the range ends (seed V.C)."""
+def length_derivatives(theta, L1, L2, L3, l1, l2):
+    """``(dl1/dtheta, dl2/dtheta)`` [m/rad]; zero at the range ends (seed V.C).
+
+    (47c)/(47d) are differences of two terms that each grow like 1/phi (or
+    1/psi) near the range ends: written literally they lose all accuracy
+    within 1e-5 rad of 0 or pi (docs/model.md "Numerics").  The same
+    derivatives, with (3c) = (3d) = the law of cosines substituted, are
+    ``dl1/dtheta = L1 L2 sin(theta)/l1`` and ``dl2/dtheta = -L2 L3 sin(theta)/l2``,
+    which have no cancellation anywhere (tested equal to (47c)/(47d)).
+    """
     if theta >= PI or theta <= 0.0:
         return 0.0, 0.0  # seed: "at these positions ... the derivatives are zero"
+    st = math.sin(theta)
+    dl1 = L1 * L2 * st / l1  # seed (47c), equivalent form
+    dl2 = -L2 * L3 * st / l2  # seed (47d), equivalent form
+    return dl1, dl2
+
+
+@law
+def length_derivatives_literal(theta, L2, sphi, cphi, spsi, cpsi, dphi, dpsi):
+    """(47c)/(47d) exactly as printed; kept for the test that they agree."""
+    if theta >= PI or theta <= 0.0:
+        return 0.0, 0.0
     dl1 = L2 * (math.cos(theta) / sphi - math.sin(theta) * cphi / (sphi * sphi) * dphi)  # seed (47c)
     dl2 = -L2 * (math.cos(PI - theta) / spsi + math.sin(PI - theta) * cpsi / (spsi * spsi) * dpsi)  # seed (47d)
     return dl1, dl2
@@ -88,5 +107,5 @@ def geometry(theta, L1, L2, L3, rho1, rho3):
     cpsi = math.cos(psi)
     l1, l2 = muscle_lengths(theta, L1, L2, L3, sphi, spsi)
     dphi, dpsi = angle_derivatives(theta, rho1, rho3)
-    dl1, dl2 = length_derivatives(theta, L2, sphi, cphi, spsi, cpsi, dphi, dpsi)
+    dl1, dl2 = length_derivatives(theta, L1, L2, L3, l1, l2)
     return sphi, cphi, spsi, cpsi, l1, l2, dl1, dl2, dphi, dpsi

@@ -357,3 +357,21 @@ def test_a_blown_up_step_is_not_hidden_by_the_range_limit():
     plant_step(PJ, PMU, PM, js, ms, mo, s, np.zeros(P.n_mu, np.uint8), np.inf)
     assert not (math.isfinite(js[L.JS_THETA]) and math.isfinite(js[L.JS_OMEGA]))
     assert js[L.JS_LIMIT] == 0.0
+
+
+def test_length_derivatives_equal_47c_47d_and_stay_accurate_at_the_ends():
+    from plant.geometry import angle_derivatives, interior_angles, length_derivatives_literal
+    L1, L2, L3 = P.L1_m, P.L2_m, P.L3_m
+    for th in np.linspace(0.05, math.pi - 0.05, 40):
+        sphi, cphi, spsi, cpsi, l1, l2, dl1, dl2, dphi, dpsi = geometry(th, L1, L2, L3, P.rho1, P.rho3)
+        lit = length_derivatives_literal(th, L2, sphi, cphi, spsi, cpsi, dphi, dpsi)
+        assert dl1 == pytest.approx(lit[0], rel=1e-10) and dl2 == pytest.approx(lit[1], rel=1e-10)
+    # within 1e-8 rad of the ends the literal forms are 0/0; ours match the
+    # closed form of the law of cosines there
+    for th in (1e-8, 1e-6, math.pi - 1e-6, math.pi - 1e-8):
+        _, _, _, _, l1, l2, dl1, dl2, _, _ = geometry(th, L1, L2, L3, P.rho1, P.rho3)
+        c1 = math.sqrt(L1 ** 2 + L2 ** 2 - 2 * L1 * L2 * math.cos(th))
+        c2 = math.sqrt(L3 ** 2 + L2 ** 2 + 2 * L3 * L2 * math.cos(th))
+        assert dl1 == pytest.approx(L1 * L2 * math.sin(th) / c1, rel=1e-6)
+        assert dl2 == pytest.approx(-L3 * L2 * math.sin(th) / c2, rel=1e-6)
+        assert abs(dl1) <= L1 * L2 / (L2 - L1) and abs(dl2) <= L3 * L2 / (L2 - L3)
