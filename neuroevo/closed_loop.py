@@ -55,7 +55,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-import plant.jit  # noqa: F401  (first: the numba cache folder keyed by the code version)
+from plant.jit import parallel_and_serial  # first: the numba cache folder keyed by the code version
 from genomes.encoders import command_rates, encoder_increments
 from genomes.network import network_reset, network_substep
 from plant.layout import (
@@ -297,15 +297,14 @@ def _run_pair(q, n_ep, pj, pmu, pm, theta0, omega0, target, ext, settle,
     diverged[k, e] = False
 
 
-@njit(cache=True, error_model="numpy", parallel=True)
-def _closed_loop_kernel(pj, pmu, pm, theta0, omega0, target, ext, settle,
-                        noise, has_noise, substeps, dt_n,
-                        w, delay, decay_m, bias_term, prop_e, prop_i, theta_n,
-                        decay_e, decay_i, v_reset, n_ref, mn0,
-                        cmd_centers, cmd_width, cmd_rate_max, cmd_rate_base,
-                        js_a, ms_a, mo_a, sens_a, pulses_a,
-                        phase_a, v_a, ie_a, ii_a, refr_a, ring_e_a, ring_i_a, spk_a, inc_a, cmd_a,
-                        scal, spikes_mu, diverged, record, trace):
+def _closed_loop_impl(pj, pmu, pm, theta0, omega0, target, ext, settle,
+                      noise, has_noise, substeps, dt_n,
+                      w, delay, decay_m, bias_term, prop_e, prop_i, theta_n,
+                      decay_e, decay_i, v_reset, n_ref, mn0,
+                      cmd_centers, cmd_width, cmd_rate_max, cmd_rate_base,
+                      js_a, ms_a, mo_a, sens_a, pulses_a,
+                      phase_a, v_a, ie_a, ii_a, refr_a, ring_e_a, ring_i_a, spk_a, inc_a, cmd_a,
+                      scal, spikes_mu, diverged, record, trace):
     """``prange`` over the flattened (individual, episode) pairs; see :func:`_run_pair`."""
     n_ep = target.shape[0]
     n_pairs = w.shape[0] * n_ep
@@ -320,27 +319,8 @@ def _closed_loop_kernel(pj, pmu, pm, theta0, omega0, target, ext, settle,
                   scal, spikes_mu, diverged, record, trace)
 
 
-@njit(cache=True, error_model="numpy")
-def _closed_loop_kernel_serial(pj, pmu, pm, theta0, omega0, target, ext, settle,
-                               noise, has_noise, substeps, dt_n,
-                               w, delay, decay_m, bias_term, prop_e, prop_i, theta_n,
-                               decay_e, decay_i, v_reset, n_ref, mn0,
-                               cmd_centers, cmd_width, cmd_rate_max, cmd_rate_base,
-                               js_a, ms_a, mo_a, sens_a, pulses_a,
-                               phase_a, v_a, ie_a, ii_a, refr_a, ring_e_a, ring_i_a, spk_a, inc_a, cmd_a,
-                               scal, spikes_mu, diverged, record, trace):
-    """The serial build of :func:`_closed_loop_kernel` (a plain loop; tests compare the two)."""
-    n_ep = target.shape[0]
-    n_pairs = w.shape[0] * n_ep
-    for q in range(n_pairs):
-        _run_pair(q, n_ep, pj, pmu, pm, theta0, omega0, target, ext, settle,
-                  noise, has_noise, substeps, dt_n,
-                  w, delay, decay_m, bias_term, prop_e, prop_i, theta_n,
-                  decay_e, decay_i, v_reset, n_ref, mn0,
-                  cmd_centers, cmd_width, cmd_rate_max, cmd_rate_base,
-                  js_a, ms_a, mo_a, sens_a, pulses_a,
-                  phase_a, v_a, ie_a, ii_a, refr_a, ring_e_a, ring_i_a, spk_a, inc_a, cmd_a,
-                  scal, spikes_mu, diverged, record, trace)
+# the parallel build and the serial one (tests compare the two), both cached
+_closed_loop_kernel, _closed_loop_kernel_serial = parallel_and_serial(_closed_loop_impl)
 
 
 def _c(a, dtype):

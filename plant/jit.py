@@ -17,6 +17,7 @@ any ``njit(cache=True)`` decoration (each package's ``__init__`` does).
 import hashlib
 import os
 import shutil
+import types
 from pathlib import Path
 
 import numba
@@ -67,3 +68,27 @@ def _configure_cache() -> None:
 _configure_cache()
 
 law = njit(cache=True, error_model="numpy")
+
+
+def _renamed(fn, suffix):
+    """A copy of ``fn`` under another name (numba's cache files are named by it)."""
+    name = fn.__name__ + suffix
+    code = fn.__code__.replace(co_name=name, co_qualname=fn.__qualname__ + suffix)
+    g = types.FunctionType(code, fn.__globals__, name, fn.__defaults__, fn.__closure__)
+    g.__qualname__ = fn.__qualname__ + suffix
+    g.__module__ = fn.__module__
+    g.__doc__ = fn.__doc__
+    return g
+
+
+def parallel_and_serial(impl):
+    """Compile one ``prange`` kernel twice: ``(parallel=True, parallel=False)``.
+
+    Both builds are cached.  numba's cache index does not key on the
+    ``parallel`` flag, so each build compiles a renamed copy of ``impl`` and
+    gets cache files of its own.  The two agree bit for bit when iterations
+    are independent (the tests check it).
+    """
+    par = njit(parallel=True, cache=True, error_model="numpy")(_renamed(impl, "_parallel"))
+    ser = njit(parallel=False, cache=True, error_model="numpy")(_renamed(impl, "_serial"))
+    return par, ser
