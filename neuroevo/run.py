@@ -214,6 +214,18 @@ def _initial_genomes(cfg: ExperimentConfig, encoding):
     return np.ascontiguousarray(genes, dtype=np.float64)
 
 
+def _finish(run_dir, cfg, encoding, evo, backend, writer, progress, on_generation) -> "RunResult":
+    """Run the generation loop to the end, always closing the log and the backend."""
+    try:
+        timings = _loop(run_dir, cfg, evo, backend, writer, progress, on_generation)
+    finally:
+        if writer is not None:
+            writer.close()
+        backend.close()
+    _write_best(run_dir, encoding, evo)
+    return RunResult(run_dir, evo, timings)
+
+
 def _writer(run_dir: pathlib.Path, cfg: ExperimentConfig, resume: bool, keep_up_to=None):
     from neuroevo import runlog
     d = resolved_dict(cfg)
@@ -264,14 +276,7 @@ def _fresh_in(run_dir, cfg, progress, encoding, evaluator, log, on_generation,
     if log:
         writer = _writer(run_dir, cfg, resume=True, keep_up_to=-1) if resume_log \
             else _writer(run_dir, cfg, resume=False)
-    try:
-        timings = _loop(run_dir, cfg, evo, backend, writer, progress, on_generation)
-    finally:
-        if writer is not None:
-            writer.close()
-        backend.close()
-    _write_best(run_dir, encoding, evo)
-    return RunResult(run_dir, evo, timings)
+    return _finish(run_dir, cfg, encoding, evo, backend, writer, progress, on_generation)
 
 
 def _diff(a, b, prefix="") -> list[str]:
@@ -363,14 +368,7 @@ def resume_run(run_dir, *, generations: Optional[int] = None, force: bool = Fals
                         f"the encoding has {lower.shape[0]}")
     _save_config(run_dir, cfg)
     writer = _writer(run_dir, cfg, resume=True, keep_up_to=evo.generation) if log else None
-    try:
-        timings = _loop(run_dir, cfg, evo, backend, writer, progress, on_generation)
-    finally:
-        if writer is not None:
-            writer.close()
-        backend.close()
-    _write_best(run_dir, encoding, evo)
-    return RunResult(run_dir, evo, timings)
+    return _finish(run_dir, cfg, encoding, evo, backend, writer, progress, on_generation)
 
 
 def inspect_run(run_dir, warn: Optional[Callable[[str], None]] = None) -> dict:
