@@ -184,7 +184,7 @@ def trace_dict(trace_rows: np.ndarray, n_mu: int, n_sens: int, n_in: int, dt: fl
 
 def evaluate(genomes, encoding, task, plant_params, seed: int, generation: int, *,
              index_offset: int = 0, trace_individuals: Sequence[int] | None = None,
-             threads: int | None = None, noise_sigma: float = 0.0) -> Metrics:
+             threads: int | None = None, noise_sigma: float | None = None) -> Metrics:
     """Score ``genomes`` ``(n_pop, n_genes)`` float64 on ``task``'s episodes of ``generation``.
 
     Parameters
@@ -198,7 +198,8 @@ def evaluate(genomes, encoding, task, plant_params, seed: int, generation: int, 
     trace_individuals : rows (local, ``0..n_pop-1``) whose per-step trace to return in
         ``Metrics.trace`` (re-run with recording on; the metrics are bit-identical).
     threads : numba threads for this call (restored after); None: leave as is.
-    noise_sigma : relative encoder-rate noise s.d. (0: deterministic encoders).
+    noise_sigma : relative encoder-rate noise s.d. (0: deterministic encoders);
+        None (the default) takes the task's ``encoder_noise_sigma``.
 
     Returns
     -------
@@ -208,6 +209,8 @@ def evaluate(genomes, encoding, task, plant_params, seed: int, generation: int, 
     from neuroevo.closed_loop import run_closed_loop
 
     task = make_task(task)
+    if noise_sigma is None:
+        noise_sigma = task.encoder_noise_sigma
     g = np.asarray(genomes, dtype=np.float64)
     if g.ndim == 1:
         g = g[None, :]

@@ -28,8 +28,10 @@ pi; muscle 1 flexes toward 0, muscle 2 extends toward pi):
   after first contact) metrics.
 
 Every kind has ``episodes``, ``duration_s``, ``settle_s`` (the angle-error RMS
-is taken over steps at or after ``settle_s``) and ``resample_each_generation``;
-most have ``*_jitter_deg`` keys: a uniform draw in ``[-jitter, +jitter]`` added
+is taken over steps at or after ``settle_s``), ``resample_each_generation`` and
+``encoder_noise_sigma`` (seeded noise on the encoders' rates, 0 by default;
+keyed by seed, generation, global individual index and episode, so it is the
+same whatever the batch split); most have ``*_jitter_deg`` keys: a uniform draw in ``[-jitter, +jitter]`` added
 per episode.
 """
 
@@ -118,6 +120,10 @@ class TaskBase(BaseModel):
     settle_s: float = Field(1.0, ge=0.0, description="start of the error-RMS window [s]")
     resample_each_generation: bool = Field(
         False, description="fresh episodes every generation (true) or the same ones (false)")
+    encoder_noise_sigma: float = Field(
+        0.0, ge=0.0, le=10.0,
+        description="relative s.d. of the noise on every encoder's rate (0: deterministic "
+                    "encoders); streams keyed by (seed, generation, individual, episode)")
 
     @model_validator(mode="after")
     def _settle_inside(self):

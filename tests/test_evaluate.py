@@ -169,3 +169,15 @@ def test_every_task_deterministic_across_threads_and_splits(name):
     for f in METRIC_FIELDS:
         assert np.array_equal(np.concatenate([getattr(a, f), getattr(b, f)]), getattr(whole, f)), f
     assert not whole.diverged.any()
+
+
+def test_task_encoder_noise_is_the_default_noise():
+    g = genes(3, seed=6)
+    noisy_task = HoldTask(episodes=2, duration_s=1.0, settle_s=0.2, encoder_noise_sigma=0.3)
+    from_task = neuroevo.evaluate(g, ENC, noisy_task, PLANT, 9, 1)
+    explicit = neuroevo.evaluate(g, ENC, TASK, PLANT, 9, 1, noise_sigma=0.3)
+    assert_same(from_task, explicit)
+    assert not np.array_equal(from_task.spikes_per_mu, neuroevo.evaluate(g, ENC, TASK, PLANT, 9, 1).spikes_per_mu)
+    # an explicit argument wins over the task's value
+    assert_same(neuroevo.evaluate(g, ENC, noisy_task, PLANT, 9, 1, noise_sigma=0.0),
+                neuroevo.evaluate(g, ENC, TASK, PLANT, 9, 1))
