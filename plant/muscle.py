@@ -60,6 +60,17 @@ def force_length(lam):
 
 
 @law
+def tension_length(l, l0):
+    """A(l/l0) (10b) and dA/dl (54b) [1/cm] for a muscle of length ``l`` [cm].
+
+    A depends on the muscle only (seed-notes item 4: A(l(t - dt)/l0)), so the
+    step computes it once per muscle, not once per unit.
+    """
+    A, dA_dlam = force_length(l / l0)  # seed (10b), (54b)
+    return A, dA_dlam / l0
+
+
+@law
 def sec_stiffness(x2, K0, alpha_s):
     """SEC stiffness K_SEC(x2) (18a) and dK_SEC/dx2 [gf/cm^2], for x2 >= 0.
 
@@ -122,14 +133,14 @@ def desens_second_block(zeta, h, c0_nom):
 
 
 @law
-def motor_unit_update(l, qc, x1_old, x1dot_old, K0, alpha_s, a, b, l0, dt,
+def motor_unit_update(l, A, dA, qc, x1_old, x1dot_old, K0, alpha_s, a, b, dt,
                       force_region, force_cap):
     """One step of a motor unit's CE/damper/SEC at muscle length l = l(t - dt).
 
-    Arguments: ``l`` [cm], ``qc`` = Q_C(t) from (38) [gf], ``x1_old`` [cm] and
-    ``x1dot_old`` [cm/s] from the previous step, the unit's K_SEC0 ``K0``
-    [gf/cm], ``alpha_s`` [1/cm], Hill ``a`` [gf] and ``b`` [cm/s], ``l0`` [cm],
-    ``dt`` [s].  ``force_region < 0`` selects the branch from the state as the
+    Arguments: ``l`` [cm]; ``A``, ``dA`` = A(l/l0) and dA/dl [1/cm] from
+    :func:`tension_length`; ``qc`` = Q_C(t) from (38) [gf]; ``x1_old`` [cm] and
+    ``x1dot_old`` [cm/s] from the previous step; the unit's K_SEC0 ``K0``
+    [gf/cm], ``alpha_s`` [1/cm], Hill ``a`` [gf] and ``b`` [cm/s]; ``dt`` [s].  ``force_region < 0`` selects the branch from the state as the
     seed does; otherwise the branch (``REGION_*``) and the cap flag
     ``force_cap`` of seed-notes item 14 are held (used by the finite-difference
     D', seed-notes item 18).
@@ -139,9 +150,7 @@ def motor_unit_update(l, qc, x1_old, x1dot_old, K0, alpha_s, a, b, l0, dt,
     (50)-(51), the new x1 [cm], the (32) velocity carried to the next step
     [cm/s], the branch taken, and 1.0 if x1dot was capped.
     """
-    A, dA_dlam = force_length(l / l0)  # seed (10b), A(l(t-dt)/l0): seed-notes item 4
-    dA = dA_dlam / l0
-    tc = qc * A  # seed (10a)
+    tc = qc * A  # seed (10a), A(l(t-dt)/l0): seed-notes item 4
     dtc = qc * dA
     held = force_region >= 0.0
 

@@ -36,7 +36,7 @@ from plant.mechanics import (
 )
 from plant.muscle import (
     contractile_force, desens_first_block, desens_second_block,
-    motor_unit_update, pec_tension,
+    motor_unit_update, pec_tension, tension_length,
 )
 from plant.sensors import afferents
 
@@ -190,7 +190,15 @@ def plant_step(pj, pmu, pm, js, ms, mo, sens, pulses, ext_torque):
         l1n = a1 * M_TO_CM
         l2n = a2 * M_TO_CM
 
-    # 2. motor units
+    # 2. motor units; A(l/l0) (10b) is per muscle
+    A1, dA1 = tension_length(l1, pm[0, PM_L0])
+    A2, dA2 = tension_length(l2, pm[1, PM_L0])
+    A1p, dA1p, A2p, dA2p, A1n, dA1n, A2n, dA2n = A1, dA1, A2, dA2, A1, dA1, A2, dA2
+    if fd:
+        A1p, dA1p = tension_length(l1p, pm[0, PM_L0])
+        A2p, dA2p = tension_length(l2p, pm[1, PM_L0])
+        A1n, dA1n = tension_length(l1n, pm[0, PM_L0])
+        A2n, dA2n = tension_length(l2n, pm[1, PM_L0])
     sT1 = 0.0
     sT2 = 0.0
     sdT1 = 0.0
@@ -223,13 +231,17 @@ def plant_step(pj, pmu, pm, js, ms, mo, sens, pulses, ext_torque):
         a = pmu[u, PMU_A]
         b = pmu[u, PMU_B]
         l0 = pmu[u, PMU_L0]
+        A = A1 if first else A2
+        dA = dA1 if first else dA2
         T, dT, x1, x1dot, region, capped = motor_unit_update(
-            l, qc, x1o, x1do, K0, al, a, b, l0, dt, -1.0, 0.0)  # seed (32)-(37)
+            l, A, dA, qc, x1o, x1do, K0, al, a, b, dt, -1.0, 0.0)  # seed (32)-(37)
         if fd:
-            lp = l1p if first else l2p
-            ln = l1n if first else l2n
-            Tp = motor_unit_update(lp, qc, x1o, x1do, K0, al, a, b, l0, dt, region, capped)[0]
-            Tn = motor_unit_update(ln, qc, x1o, x1do, K0, al, a, b, l0, dt, region, capped)[0]
+            if first:
+                Tp = motor_unit_update(l1p, A1p, dA1p, qc, x1o, x1do, K0, al, a, b, dt, region, capped)[0]
+                Tn = motor_unit_update(l1n, A1n, dA1n, qc, x1o, x1do, K0, al, a, b, dt, region, capped)[0]
+            else:
+                Tp = motor_unit_update(l2p, A2p, dA2p, qc, x1o, x1do, K0, al, a, b, dt, region, capped)[0]
+                Tn = motor_unit_update(l2n, A2n, dA2n, qc, x1o, x1do, K0, al, a, b, dt, region, capped)[0]
         else:
             Tp = 0.0
             Tn = 0.0

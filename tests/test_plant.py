@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from plant import layout as L
 from plant.geometry import geometry
-from plant.muscle import force_length, motor_unit_update, sec_stiffness
+from plant.muscle import force_length, motor_unit_update, sec_stiffness, tension_length
 from plant.params import PlantParams
 from plant.simulate import simulate, simulate_batch
 from plant.step import plant_init, plant_step
@@ -96,15 +96,17 @@ def test_sec_stiffness_and_its_derivative():
 
 
 def test_inactive_unit_carries_no_force():
+    A, dA = tension_length(20.3, 20.0)
     T, dT, x1, x1dot, region, _ = motor_unit_update(
-        20.3, 0.0, 20.1, 0.3, 17.0, 1.0, 4.0, 4.0, 20.0, 0.01, -1.0, 0.0)
+        20.3, A, dA, 0.0, 20.1, 0.3, 17.0, 1.0, 4.0, 4.0, 0.01, -1.0, 0.0)
     assert (T, dT, x1, x1dot, region) == (0.0, 0.0, 20.3, 0.0, L.REGION_INACTIVE)
 
 
 def test_slack_unit_shortens_at_v_and_carries_no_force():
     qc, a, b = 3.0, 4.0, 4.0
+    A, dA = tension_length(20.0, 20.0)
     T, _, x1, x1dot, region, _ = motor_unit_update(
-        20.0, qc, 20.05, 0.0, 17.0, 1.0, a, b, 20.0, 0.01, -1.0, 0.0)
+        20.0, A, dA, qc, 20.05, 0.0, 17.0, 1.0, a, b, 0.01, -1.0, 0.0)
     v = b * qc * 1.0 / a
     assert region == L.REGION_SLACK and T == 0.0
     assert x1 == pytest.approx(20.0 - v * 0.01) and x1dot == pytest.approx(-v)
@@ -211,12 +213,13 @@ def test_muscle_force_derivative_matches_finite_difference():
             if ms[u, L.MS_QC] <= 0.0:
                 continue
             l = ms[u, L.MS_X1] + rng.uniform(0.0, 0.2)
+            l0 = PMU[u, L.PMU_L0]
             args = (ms[u, L.MS_QC], ms[u, L.MS_X1], ms[u, L.MS_X1DOT], PMU[u, L.PMU_KSEC0],
-                    PMU[u, L.PMU_ALPHA_S], PMU[u, L.PMU_A], PMU[u, L.PMU_B], PMU[u, L.PMU_L0], P.dt_s)
-            T, dT, _, _, region, cap = motor_unit_update(l, *args, -1.0, 0.0)
+                    PMU[u, L.PMU_ALPHA_S], PMU[u, L.PMU_A], PMU[u, L.PMU_B], P.dt_s)
+            T, dT, _, _, region, cap = motor_unit_update(l, *tension_length(l, l0), *args, -1.0, 0.0)
             h = 1e-6
-            Tp = motor_unit_update(l + h, *args, region, cap)[0]
-            Tn = motor_unit_update(l - h, *args, region, cap)[0]
+            Tp = motor_unit_update(l + h, *tension_length(l + h, l0), *args, region, cap)[0]
+            Tn = motor_unit_update(l - h, *tension_length(l - h, l0), *args, region, cap)[0]
             assert dT == pytest.approx((Tp - Tn) / (2 * h), rel=1e-4, abs=1e-6)
             checked += 1
     assert checked > 500
