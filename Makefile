@@ -27,9 +27,12 @@ test-slow: $(STAMP)
 demo: $(STAMP)
 	$(VENV)/bin/neuroevo demo
 
+# every benchmark prints figures and ends with one JSON line; run on a quiet machine
 bench: $(STAMP)
 	$(PY) benchmarks/plant.py
+	$(PY) benchmarks/closed_loop.py
 	$(VENV)/bin/neuroevo bench
+	$(PY) benchmarks/dask_scaling.py
 
 clean:
 	rm -rf $(VENV) runs build *.egg-info
