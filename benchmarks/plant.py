@@ -144,7 +144,16 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=3, help="timings per figure, best taken (default 3)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--skip-compile", action="store_true", help="skip the compile-time subprocesses")
+    ap.add_argument("--mix", default="5,2,1", metavar="S,FR,FF",
+                    help="motor units per muscle, both muscles (default 5,2,1: the seed's example)")
     args = ap.parse_args(argv)
+    try:
+        n_s, n_fr, n_ff = (int(x) for x in args.mix.split(","))
+        mix_params = PlantParams.from_dict({f"mix_{m}_{t}": n for m in (1, 2)
+                                            for t, n in (("S", n_s), ("FR", n_fr), ("FF", n_ff))})
+    except ValueError as exc:
+        print(f"benchmarks/plant.py: --mix {args.mix!r}: {exc}", file=sys.stderr)
+        return 2
     if args.numpy_steps is None:
         args.numpy_steps = args.steps
     for name in ("pop", "steps", "numpy_steps", "repeat"):
@@ -158,7 +167,7 @@ def main(argv=None) -> int:
         return 2
 
     load_start = os.getloadavg()[0]
-    params = PlantParams()
+    params = mix_params
     n_mu = params.n_mu
     mix = [params.mix(1), params.mix(2)]  # muscles are numbered 1, 2 here
     n_np = min(args.numpy_steps, args.steps)
