@@ -246,6 +246,14 @@ def build_parser() -> argparse.ArgumentParser:
         g.add_argument("--no-progress", dest="progress", action="store_const", const=False,
                        help="never show it (default: only when stderr is a terminal)")
 
+    def backend_flags(sp):
+        sp.add_argument("--threads", type=int, metavar="T", help="numba threads (local) or "
+                        "threads per worker (dask)")
+        sp.add_argument("--scheduler", metavar="ADDR", help="dask scheduler, tcp://HOST:PORT "
+                        "(implies --backend dask)")
+        sp.add_argument("--workers", type=int, metavar="W", help="dask LocalCluster workers "
+                        "(implies --backend dask)")
+
     def set_flag(sp):
         sp.add_argument("--set", action="append", metavar="KEY=VALUE",
                         help="override a key of the experiment (dotted path, YAML value), "
@@ -258,10 +266,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--generations", type=int, metavar="N", help="generations to run")
     r.add_argument("--seed", type=int, metavar="S", help="master seed")
     r.add_argument("--backend", choices=("local", "dask"), help="evaluation backend")
-    r.add_argument("--threads", type=int, metavar="T", help="numba threads (local) or threads "
-                   "per worker (dask)")
-    r.add_argument("--scheduler", metavar="ADDR", help="dask scheduler, tcp://HOST:PORT")
-    r.add_argument("--workers", type=int, metavar="W", help="dask LocalCluster workers")
+    backend_flags(r)
     set_flag(r)
     progress_flags(r)
     r.set_defaults(func=cmd_run)
@@ -274,10 +279,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "code version changed")
     s.add_argument("--backend", choices=("local", "dask"), help="evaluate on another backend "
                    "(results are the same bits)")
-    s.add_argument("--threads", type=int, metavar="T", help="numba threads (local) or threads "
-                   "per worker (dask)")
-    s.add_argument("--scheduler", metavar="ADDR", help="dask scheduler, tcp://HOST:PORT")
-    s.add_argument("--workers", type=int, metavar="W", help="dask LocalCluster workers")
+    backend_flags(s)
     progress_flags(s)
     s.set_defaults(func=cmd_resume)
 

@@ -58,6 +58,11 @@ __all__ = [
 FITNESS_TERMS = ("error", "overshoot", "desens", "effort", "pain", "contact")
 
 
+Engine = Annotated[Literal["deap", "numpy"], Field(
+    description="deap: DEAP's operators on Python lists (Python random); numpy: the "
+    "same formulas vectorised over the population (numpy Generator), for large populations")]
+
+
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
@@ -272,9 +277,7 @@ class GAConfig(_Strict):
     mutpb: float = Field(0.9, ge=0, le=1)
     elitism: int = Field(1, ge=0)
     hall_of_fame: int = Field(5, ge=1)
-    engine: Literal["deap", "numpy"] = Field(
-        "deap", description="deap: DEAP's operators on Python lists (Python random); numpy: the "
-        "same formulas vectorised over the population (numpy Generator), for large populations")
+    engine: Engine = "deap"
 
 
 class MuPlusLambdaConfig(_Strict):
@@ -290,9 +293,7 @@ class MuPlusLambdaConfig(_Strict):
     cxpb: float = Field(0.5, ge=0, le=1)
     mutpb: float = Field(0.5, ge=0, le=1)
     hall_of_fame: int = Field(5, ge=1)
-    engine: Literal["deap", "numpy"] = Field(
-        "deap", description="deap: DEAP's operators on Python lists (Python random); numpy: the "
-        "same formulas vectorised over the population (numpy Generator), for large populations")
+    engine: Engine = "deap"
 
     model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
 
@@ -328,9 +329,7 @@ class NSGA2Config(_Strict):
     cxpb: float = Field(0.9, ge=0, le=1)
     mutpb: float = Field(0.9, ge=0, le=1)
     hall_of_fame: int = Field(5, ge=1)
-    engine: Literal["deap", "numpy"] = Field(
-        "deap", description="deap: DEAP's operators on Python lists (Python random); numpy: the "
-        "same formulas vectorised over the population (numpy Generator), for large populations")
+    engine: Engine = "deap"
 
 
 Algorithm = Annotated[Union[GAConfig, MuPlusLambdaConfig, CMAESConfig, NSGA2Config],
