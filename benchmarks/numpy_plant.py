@@ -144,23 +144,20 @@ def _geometry(theta, pj):
     """
     L1, L2, L3 = pj[L.PJ_L1], pj[L.PJ_L2], pj[L.PJ_L3]
     rho1, rho3 = pj[L.PJ_RHO1], pj[L.PJ_RHO3]
-    h1 = 0.5 * (PI - theta)
-    phi = h1 + np.arctan(rho1 * np.tan(h1))  # seed (3a)
-    h3 = 0.5 * theta
-    psi = h3 + np.arctan(rho3 * np.tan(h3))  # seed (3b)
-    sphi = np.sin(phi)
-    cphi = np.cos(phi)
-    spsi = np.sin(psi)
-    cpsi = np.cos(psi)
     top = theta >= PI
     bottom = theta <= 0.0
     end = top | bottom
-    s_pt = np.sin(PI - theta)
-    s_t = np.sin(theta)
-    l1 = np.where(top, L1 + L2, np.where(bottom, L2 - L1, L2 * s_pt / sphi))  # seed (3c) + limits
-    l2 = np.where(top, L2 - L3, np.where(bottom, L2 + L3, L2 * s_t / spsi))  # seed (3d) + limits
-    dphi = -0.5 * (1.0 + 2.0 * rho1 / (1.0 + rho1 * rho1 + (1.0 - rho1 * rho1) * np.cos(PI - theta)))  # seed (47a)
-    dpsi = 0.5 * (1.0 + 2.0 * rho3 / (1.0 + rho3 * rho3 + (1.0 - rho3 * rho3) * np.cos(theta)))  # seed (47b)
+    s_t = np.where(end, 0.0, np.sin(theta))
+    c_t = np.where(top, -1.0, np.where(bottom, 1.0, np.cos(theta)))
+    # seed (3a)-(3d) in the kernel's triangle form (plant.geometry.geometry)
+    l1 = np.where(top, L1 + L2, np.where(bottom, L2 - L1, np.sqrt(L1 * L1 + L2 * L2 - 2.0 * L1 * L2 * c_t)))
+    l2 = np.where(top, L2 - L3, np.where(bottom, L2 + L3, np.sqrt(L2 * L2 + L3 * L3 + 2.0 * L2 * L3 * c_t)))
+    sphi = L2 * s_t / l1
+    cphi = np.where(top, 1.0, np.where(bottom, -1.0, (L1 - L2 * c_t) / l1))
+    spsi = L2 * s_t / l2
+    cpsi = np.where(top, -1.0, np.where(bottom, 1.0, (L3 + L2 * c_t) / l2))
+    dphi = -0.5 * (1.0 + 2.0 * rho1 / (1.0 + rho1 * rho1 - (1.0 - rho1 * rho1) * c_t))  # seed (47a)
+    dpsi = 0.5 * (1.0 + 2.0 * rho3 / (1.0 + rho3 * rho3 + (1.0 - rho3 * rho3) * c_t))  # seed (47b)
     dl1 = L1 * L2 * s_t / l1  # seed (47c), the kernel's equivalent form (plant.geometry)
     dl2 = -L2 * L3 * s_t / l2  # seed (47d), likewise
     dl1 = np.where(end, 0.0, dl1)  # seed V.C: zero at the range ends
@@ -338,16 +335,20 @@ def _net_torque(pj, theta, omega, F1, F2, sphi, spsi, ext):
 def _linear_step(omega0, D, Dp, dt):
     """Exact solution of the linearised equation over one step, seed (45a)-(45c)."""
     sigma = np.sqrt(np.abs(Dp))  # seed (44c)
-    x = sigma * dt
     s2g = sigma * sigma
-    sh = np.sinh(x)
-    hh = np.sinh(0.5 * x)
-    s1p = sh / sigma * omega0 + 2.0 * hh * hh / s2g * D  # seed (45a)
-    s2p = np.cosh(x) * omega0 + sh / sigma * D
-    sn = np.sin(x)
-    hs = np.sin(0.5 * x)
-    s1n = sn / sigma * omega0 + 2.0 * hs * hs / s2g * D  # seed (45b)
-    s2n = np.cos(x) * omega0 + sn / sigma * D
+    with np.errstate(over="ignore", invalid="ignore"):
+        em = np.expm1(sigma * dt)  # the kernel's one-expm1 form (plant.mechanics.linear_step)
+        e = em + 1.0
+        sh = em * (em + 2.0) / (2.0 * e)
+        cm = em * em / (2.0 * e)
+    s1p = sh / sigma * omega0 + cm / s2g * D  # seed (45a)
+    s2p = (1.0 + cm) * omega0 + sh / sigma * D
+    hs = np.sin(0.5 * sigma * dt)
+    hc = np.cos(0.5 * sigma * dt)
+    sn = 2.0 * hs * hc
+    cn = 2.0 * hs * hs
+    s1n = sn / sigma * omega0 + cn / s2g * D  # seed (45b)
+    s2n = (1.0 - cn) * omega0 + sn / sigma * D
     s1z = dt * omega0 + 0.5 * dt * dt * D  # seed (45c)
     s2z = omega0 + dt * D
     pos = Dp > 0.0

@@ -98,7 +98,62 @@ def geometry(theta, L1, L2, L3, rho1, rho3):
     """Everything the step needs from the geometry at ``theta``.
 
     Returns ``(sin phi, cos phi, sin psi, cos psi, l1, l2, dl1/dtheta,
-    dl2/dtheta, dphi/dtheta, dpsi/dtheta)``, lengths in m.
+    dl2/dtheta, dphi/dtheta, dpsi/dtheta, sin theta, cos theta)``, lengths
+    in m.
+
+    (3a)-(3d) are evaluated in their equivalent triangle form (docs/model.md
+    "Numerics"): one sine and one cosine of theta instead of two tangents, two
+    arctangents and eight sines and cosines.  (3c)/(3d) are the law of sines
+    of the triangles (pivot, origin of the muscle, insertion), so with
+    ``c = cos theta``
+
+    - ``l1^2 = L1^2 + L2^2 - 2 L1 L2 c``, ``l2^2 = L2^2 + L3^2 + 2 L2 L3 c``;
+    - ``sin phi = L2 sin(theta) / l1`` ((3c) solved for sin phi),
+      ``cos phi = (L1 - L2 c) / l1``;
+    - ``sin psi = L2 sin(theta) / l2`` ((3d)), ``cos psi = (L3 + L2 c) / l2``.
+
+    These are the same numbers as (3a)/(3b) (``interior_angles``) to rounding
+    (tested), with no 0/0 at the range ends; the ends return the seed's limits
+    exactly.
+    """
+    if theta >= PI:
+        st = 0.0
+        ct = -1.0
+        sphi, cphi, spsi, cpsi = 0.0, 1.0, 0.0, -1.0  # seed: phi -> 0, psi -> pi
+        l1 = L1 + L2  # seed: lim_{theta->pi} l1
+        l2 = L2 - L3  # seed: lim_{theta->pi} l2
+        dl1 = 0.0  # seed: "at these positions ... the derivatives are zero"
+        dl2 = 0.0
+    elif theta <= 0.0:
+        st = 0.0
+        ct = 1.0
+        sphi, cphi, spsi, cpsi = 0.0, -1.0, 0.0, 1.0  # seed: phi -> pi, psi -> 0
+        l1 = L2 - L1  # seed: lim_{theta->0} l1
+        l2 = L2 + L3  # seed: lim_{theta->0} l2
+        dl1 = 0.0
+        dl2 = 0.0
+    else:
+        st = math.sin(theta)
+        ct = math.cos(theta)
+        l1 = math.sqrt(L1 * L1 + L2 * L2 - 2.0 * L1 * L2 * ct)  # seed (3c), law-of-cosines form
+        l2 = math.sqrt(L2 * L2 + L3 * L3 + 2.0 * L2 * L3 * ct)  # seed (3d), law-of-cosines form
+        sphi = L2 * st / l1  # seed (3a) via (3c): sin phi = L2 sin(pi - theta) / l1
+        cphi = (L1 - L2 * ct) / l1  # seed (3a): cos phi of the same triangle
+        spsi = L2 * st / l2  # seed (3b) via (3d): sin psi = L2 sin(theta) / l2
+        cpsi = (L3 + L2 * ct) / l2  # seed (3b): cos psi of the same triangle
+        dl1 = L1 * L2 * st / l1  # seed (47c), equivalent form (length_derivatives)
+        dl2 = -L2 * L3 * st / l2  # seed (47d), equivalent form
+    dphi = -0.5 * (1.0 + 2.0 * rho1 / (1.0 + rho1 * rho1 - (1.0 - rho1 * rho1) * ct))  # seed (47a), cos(pi - theta) = -c
+    dpsi = 0.5 * (1.0 + 2.0 * rho3 / (1.0 + rho3 * rho3 + (1.0 - rho3 * rho3) * ct))  # seed (47b)
+    return sphi, cphi, spsi, cpsi, l1, l2, dl1, dl2, dphi, dpsi, st, ct
+
+
+@law
+def geometry_literal(theta, L1, L2, L3, rho1, rho3):
+    """The geometry exactly as the seed prints (3a)-(3d), (47a)-(47d).
+
+    Same return tuple as :func:`geometry` (which the kernels use); kept so
+    the tests can check that the two agree.
     """
     phi, psi = interior_angles(theta, rho1, rho3)
     sphi = math.sin(phi)
@@ -108,4 +163,4 @@ def geometry(theta, L1, L2, L3, rho1, rho3):
     l1, l2 = muscle_lengths(theta, L1, L2, L3, sphi, spsi)
     dphi, dpsi = angle_derivatives(theta, rho1, rho3)
     dl1, dl2 = length_derivatives(theta, L1, L2, L3, l1, l2)
-    return sphi, cphi, spsi, cpsi, l1, l2, dl1, dl2, dphi, dpsi
+    return sphi, cphi, spsi, cpsi, l1, l2, dl1, dl2, dphi, dpsi, math.sin(theta), math.cos(theta)

@@ -67,7 +67,7 @@ def _configure_cache() -> None:
 
 _configure_cache()
 
-law = njit(cache=True, error_model="numpy")
+law = njit(cache=True, error_model="numpy", _nrt=False)
 
 
 def _renamed(fn, suffix):

@@ -98,7 +98,9 @@ JS_DL1 = 14        # dl1/dtheta (47c) [m/rad]
 JS_DL2 = 15        # dl2/dtheta (47d) [m/rad]
 JS_DPHI = 16       # dphi/dtheta (47a)
 JS_DPSI = 17       # dpsi/dtheta (47b)
-NJS = 18
+JS_STH = 18        # sin(theta), for the weight torque (4c)
+JS_CTH = 19        # cos(theta)
+NJS = 20
 
 # ---- motor-unit state ms ---------------------------------------------------------
 MS_QC = 0          # contractile force Q_C (38) [gf]

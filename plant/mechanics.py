@@ -55,9 +55,12 @@ def obstacle_torque(theta, omega, on, angle, direction, K_obs, B_obs, arm):
 
 
 @law
-def weight_torque(theta, m, g, L_com):
-    """Weight torque (4c), counterclockwise toward pi (seed-notes item 6), and d/dtheta."""
-    return L_com * m * g * math.sin(theta), L_com * m * g * math.cos(theta)  # seed (4c), (46)
+def weight_torque(sin_theta, cos_theta, m, g, L_com):
+    """Weight torque (4c) [N m], counterclockwise toward pi (seed-notes item 6), and d/dtheta.
+
+    Takes sin(theta) and cos(theta), which the step already has from ``geometry``.
+    """
+    return L_com * m * g * sin_theta, L_com * m * g * cos_theta  # seed (4c), (46)
 
 
 @law
@@ -68,22 +71,28 @@ def linear_step(omega0, D, Dp, dt):
     of the interval.  Returns ``(s1, s2) = (dtheta, omega)``.  The (45a)/(45b)
     terms ``(cosh - 1)/sigma^2`` and ``(1 - cos)/sigma^2`` are written as
     ``2 sinh^2(x/2)/sigma^2`` and ``2 sin^2(x/2)/sigma^2`` (the same numbers,
-    without cancellation for small sigma dt).
+    without cancellation for small x = sigma dt).  The hyperbolic case takes
+    sinh x, cosh x and 2 sinh^2(x/2) from one ``expm1(x)``, the oscillatory
+    case sin x, cos x and 2 sin^2(x/2) from sin and cos of x/2 (identities,
+    docs/model.md "Numerics").
     """
     if Dp > 0.0:
         sigma = math.sqrt(Dp)  # seed (44c)
-        x = sigma * dt
-        sh = math.sinh(x)
-        h = math.sinh(0.5 * x)
-        s1 = sh / sigma * omega0 + 2.0 * h * h / (sigma * sigma) * D  # seed (45a)
-        s2 = math.cosh(x) * omega0 + sh / sigma * D  # seed (45a)
+        em = math.expm1(sigma * dt)  # e^x - 1, x = sigma dt: one call gives all three
+        e = em + 1.0
+        sh = em * (em + 2.0) / (2.0 * e)  # sinh x
+        cm = em * em / (2.0 * e)  # cosh x - 1 = 2 sinh^2(x/2)
+        s1 = sh / sigma * omega0 + cm / (sigma * sigma) * D  # seed (45a)
+        s2 = (1.0 + cm) * omega0 + sh / sigma * D  # seed (45a)
     elif Dp < 0.0:
         sigma = math.sqrt(-Dp)  # seed (44c)
-        x = sigma * dt
-        sn = math.sin(x)
-        h = math.sin(0.5 * x)
-        s1 = sn / sigma * omega0 + 2.0 * h * h / (sigma * sigma) * D  # seed (45b)
-        s2 = math.cos(x) * omega0 + sn / sigma * D  # seed (45b)
+        hx = 0.5 * sigma * dt
+        sh = math.sin(hx)
+        ch = math.cos(hx)
+        sn = 2.0 * sh * ch  # sin x
+        cm = 2.0 * sh * sh  # 1 - cos x = 2 sin^2(x/2)
+        s1 = sn / sigma * omega0 + cm / (sigma * sigma) * D  # seed (45b)
+        s2 = (1.0 - cm) * omega0 + sn / sigma * D  # seed (45b)
     else:
         s1 = dt * omega0 + 0.5 * dt * dt * D  # seed (45c)
         s2 = omega0 + dt * D  # seed (45c)

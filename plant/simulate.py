@@ -72,7 +72,7 @@ class Trajectory:
         return Trajectory(**{k: (v if k == "time" else v[i]) for k, v in self.__dict__.items()})
 
 
-def _batch_impl(pj, pmu, pm, pulses, theta0, omega0, ext, js, ms, mo, sens, rec_units,
+def _batch_impl(pj, pmu, pm, pulses, theta0, omega0, ext, js, ms, mo, sens, pbuf, rec_units,
                 o_theta, o_omega, o_len, o_vel, o_force, o_c0, o_qc, o_x1, o_tsec,
                 o_region, o_sens, o_limit, o_contact):
     n_pop = pulses.shape[0]
@@ -83,9 +83,14 @@ def _batch_impl(pj, pmu, pm, pulses, theta0, omega0, ext, js, ms, mo, sens, rec_
         msi = ms[i]
         moi = mo[i]
         si = sens[i]
+        pb = pbuf[i]
         plant_init(pj, pmu, pm, theta0[i], omega0[i], jsi, msi, moi, si)
         for t in range(n_steps):
-            plant_step(pj, pmu, pm, jsi, msi, moi, si, pulses[i, t], ext[i, t])
+            # copied into a row made once per individual: a view pulses[i, t]
+            # per step would cost an atomic incref/decref pair per step
+            for u in range(n_mu):
+                pb[u] = pulses[i, t, u]
+            plant_step(pj, pmu, pm, jsi, msi, moi, si, pb, ext[i, t])
             o_theta[i, t] = jsi[JS_THETA]
             o_omega[i, t] = jsi[JS_OMEGA]
             o_limit[i, t] = jsi[JS_LIMIT] != 0.0
@@ -155,6 +160,7 @@ def simulate_batch(params, pulses, theta0, omega0=0.0, ext_torque=None, *,
     ms = np.zeros((n_pop, n_mu, NMS))
     mo = np.zeros((n_pop, 2, NMO))
     sens = np.zeros((n_pop, N_SENS))
+    pbuf = np.zeros((n_pop, n_mu), dtype=np.uint8)
     nu = n_steps if record_units else 1
     out = dict(
         theta=np.empty((n_pop, n_steps)), omega=np.empty((n_pop, n_steps)),
@@ -168,7 +174,7 @@ def simulate_batch(params, pulses, theta0, omega0=0.0, ext_torque=None, *,
         contact_force=np.empty((n_pop, n_steps)),
     )
     kernel = _batch_parallel if parallel else _batch_serial
-    kernel(pj, pmu, pm, p8, th0, om0, ext, js, ms, mo, sens, bool(record_units),
+    kernel(pj, pmu, pm, p8, th0, om0, ext, js, ms, mo, sens, pbuf, bool(record_units),
            out["theta"], out["omega"], out["length"], out["velocity"], out["force"],
            out["c0"], out["q_c"], out["x1"], out["t_sec"], out["region"],
            out["sensory"], out["limit"], out["contact_force"])

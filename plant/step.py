@@ -23,7 +23,7 @@ from plant.geometry import geometry
 from plant.layout import (
     JS_CONTACT_F, JS_DPRIME, JS_LIMIT, JS_OMEGA, JS_STEP, JS_THETA, JS_TORQUE_EXT,
     JS_TS, JS_SPHI, JS_CPHI, JS_SPSI, JS_CPSI, JS_L1, JS_L2, JS_DL1, JS_DL2, JS_DPHI,
-    JS_DPSI, MO_DFDL, MO_FORCE, MO_LENGTH, MO_VELOCITY, MS_C0, MS_P_PREV, MS_QC,
+    JS_DPSI, JS_STH, JS_CTH, MO_DFDL, MO_FORCE, MO_LENGTH, MO_VELOCITY, MS_C0, MS_P_PREV, MS_QC,
     MS_REGION, MS_TSEC, MS_X1, MS_X1DOT, MS_Y, MS_ZETA, NJS, PJ_BS, PJ_CHI, PJ_DESENS_EPS, PJ_DPRIME_FD, PJ_DT, PJ_FD_H,
     PJ_FMULT, PJ_G, PJ_GF_TO_N, PJ_IJ, PJ_KS, PJ_L1, PJ_L2, PJ_L3, PJ_LCOM,
     PJ_MASS, PJ_OBS_ANGLE, PJ_OBS_ARM, PJ_OBS_B, PJ_OBS_DIR, PJ_OBS_K, PJ_OBS_ON,
@@ -45,13 +45,15 @@ M_TO_CM = 100.0
 
 
 @law
-def net_torque(pj, theta, omega, F1, F2, sphi, spsi, ext_torque):
+def net_torque(pj, theta, omega, F1, F2, sphi, spsi, sth, ext_torque):
     """Net counterclockwise torque on the limb [N m] and its parts.
+
+    ``sphi``, ``spsi``, ``sth``: sin(phi), sin(psi), sin(theta) at ``theta``.
 
     Returns ``(T_L, T_s, T_stop, T_obstacle, dT_s, dT_stop, dT_obstacle,
     f_contact)``: (5) plus the additions (zero stop, obstacle, external torque).
     """
-    Tw, _ = weight_torque(theta, pj[PJ_MASS], pj[PJ_G], pj[PJ_LCOM])  # seed (4c)
+    Tw, _ = weight_torque(sth, 0.0, pj[PJ_MASS], pj[PJ_G], pj[PJ_LCOM])  # seed (4c)
     T1 = pj[PJ_L1] * F1 * sphi  # seed (4a), clockwise
     T2 = pj[PJ_L3] * F2 * spsi  # seed (4b), counterclockwise
     Ts, dTs = joint_spring_torque(theta, omega, pj[PJ_KS], pj[PJ_BS], pj[PJ_CHI])  # seed (1)
@@ -63,7 +65,7 @@ def net_torque(pj, theta, omega, F1, F2, sphi, spsi, ext_torque):
 
 
 @law
-def _store_geometry(js, sphi, cphi, spsi, cpsi, l1, l2, dl1, dl2, dphi, dpsi):
+def _store_geometry(js, sphi, cphi, spsi, cpsi, l1, l2, dl1, dl2, dphi, dpsi, sth, cth):
     js[JS_SPHI] = sphi
     js[JS_CPHI] = cphi
     js[JS_SPSI] = spsi
@@ -74,6 +76,8 @@ def _store_geometry(js, sphi, cphi, spsi, cpsi, l1, l2, dl1, dl2, dphi, dpsi):
     js[JS_DL2] = dl2
     js[JS_DPHI] = dphi
     js[JS_DPSI] = dpsi
+    js[JS_STH] = sth
+    js[JS_CTH] = cth
 
 
 @law
@@ -98,9 +102,9 @@ def plant_init(pj, pmu, pm, theta0, omega0, js, ms, mo, sens):
         js[k] = 0.0
     js[JS_THETA] = theta0
     js[JS_OMEGA] = omega0
-    sphi, cphi, spsi, cpsi, l1m, l2m, dl1, dl2, dphi, dpsi = geometry(
+    sphi, cphi, spsi, cpsi, l1m, l2m, dl1, dl2, dphi, dpsi, sth, cth = geometry(
         theta0, pj[PJ_L1], pj[PJ_L2], pj[PJ_L3], pj[PJ_RHO1], pj[PJ_RHO3])
-    _store_geometry(js, sphi, cphi, spsi, cpsi, l1m, l2m, dl1, dl2, dphi, dpsi)
+    _store_geometry(js, sphi, cphi, spsi, cpsi, l1m, l2m, dl1, dl2, dphi, dpsi, sth, cth)
     l1 = l1m * M_TO_CM
     l2 = l2m * M_TO_CM
     for u in range(pmu.shape[0]):
@@ -124,7 +128,7 @@ def plant_init(pj, pmu, pm, theta0, omega0, js, ms, mo, sens):
     mo[1, MO_FORCE] = F2
     mo[0, MO_DFDL] = dF1
     mo[1, MO_DFDL] = dF2
-    TL, Ts, Tz, To, dTs, dTz, dTo, fc = net_torque(pj, theta0, omega0, F1, F2, sphi, spsi, 0.0)
+    TL, Ts, Tz, To, dTs, dTz, dTo, fc = net_torque(pj, theta0, omega0, F1, F2, sphi, spsi, sth, 0.0)
     js[JS_TS] = Ts
     js[JS_CONTACT_F] = fc
     b1 = max(pm[0, PM_L0] - l1, 0.0) / M_TO_CM
@@ -166,6 +170,8 @@ def plant_step(pj, pmu, pm, js, ms, mo, sens, pulses, ext_torque):
     dl2 = js[JS_DL2]
     dphi = js[JS_DPHI]
     dpsi = js[JS_DPSI]
+    sth = js[JS_STH]
+    cth = js[JS_CTH]
     l1 = l1m * M_TO_CM
     l2 = l2m * M_TO_CM
     # finite-difference D' evaluates D at theta_0 +- h with every unit's branch held
@@ -179,14 +185,16 @@ def plant_step(pj, pmu, pm, js, ms, mo, sens, pulses, ext_torque):
     spsip = spsi
     sphin = sphi
     spsin = spsi
+    sthp = sth
+    sthn = sth
     if fd:
         h = pj[PJ_FD_H]
         th_p = min(theta0 + h, PI)
         th_n = max(theta0 - h, 0.0)
-        sphip, _, spsip, _, a1, a2, _, _, _, _ = geometry(th_p, L1, L2, L3, rho1, rho3)
+        sphip, _, spsip, _, a1, a2, _, _, _, _, sthp, _ = geometry(th_p, L1, L2, L3, rho1, rho3)
         l1p = a1 * M_TO_CM
         l2p = a2 * M_TO_CM
-        sphin, _, spsin, _, a1, a2, _, _, _, _ = geometry(th_n, L1, L2, L3, rho1, rho3)
+        sphin, _, spsin, _, a1, a2, _, _, _, _, sthn, _ = geometry(th_n, L1, L2, L3, rho1, rho3)
         l1n = a1 * M_TO_CM
         l2n = a2 * M_TO_CM
 
@@ -272,18 +280,18 @@ def plant_step(pj, pmu, pm, js, ms, mo, sens, pulses, ext_torque):
 
     # 4. D and D'
     Ij = pj[PJ_IJ]
-    TL, Ts, Tz, To, dTs, dTz, dTo, fc = net_torque(pj, theta0, omega0, F1, F2, sphi, spsi, ext_torque)
+    TL, Ts, Tz, To, dTs, dTz, dTo, fc = net_torque(pj, theta0, omega0, F1, F2, sphi, spsi, sth, ext_torque)
     D = TL / Ij  # seed (42)
     if fd:
         F1p, _ = _muscle_force(pj, pm, 0, l1p, sTp1, 0.0)
         F2p, _ = _muscle_force(pj, pm, 1, l2p, sTp2, 0.0)
         F1n, _ = _muscle_force(pj, pm, 0, l1n, sTn1, 0.0)
         F2n, _ = _muscle_force(pj, pm, 1, l2n, sTn2, 0.0)
-        TLp = net_torque(pj, th_p, omega0, F1p, F2p, sphip, spsip, ext_torque)[0]
-        TLn = net_torque(pj, th_n, omega0, F1n, F2n, sphin, spsin, ext_torque)[0]
+        TLp = net_torque(pj, th_p, omega0, F1p, F2p, sphip, spsip, sthp, ext_torque)[0]
+        TLn = net_torque(pj, th_n, omega0, F1n, F2n, sphin, spsin, sthn, ext_torque)[0]
         Dp = (TLp - TLn) / ((th_p - th_n) * Ij)
     else:
-        _, dTw = weight_torque(theta0, pj[PJ_MASS], pj[PJ_G], pj[PJ_LCOM])
+        _, dTw = weight_torque(sth, cth, pj[PJ_MASS], pj[PJ_G], pj[PJ_LCOM])
         Dp = (dTw
               + L3 * F2 * cpsi * dpsi + L3 * spsi * dF2 * dl2
               - L1 * F1 * cphi * dphi - L1 * sphi * dF1 * dl1
@@ -315,7 +323,7 @@ def plant_step(pj, pmu, pm, js, ms, mo, sens, pulses, ext_torque):
 
     # 6. outputs and afferents at the new state
     g = geometry(theta, L1, L2, L3, rho1, rho3)
-    _store_geometry(js, g[0], g[1], g[2], g[3], g[4], g[5], g[6], g[7], g[8], g[9])
+    _store_geometry(js, g[0], g[1], g[2], g[3], g[4], g[5], g[6], g[7], g[8], g[9], g[10], g[11])
     e1 = g[4]
     e2 = g[5]
     de1 = g[6]

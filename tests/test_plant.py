@@ -36,7 +36,7 @@ def fresh_state(theta0, omega0=0.0, params=P):
 def test_muscle_lengths_match_law_of_cosines():
     L1, L2, L3 = P.L1_m, P.L2_m, P.L3_m
     for th in np.linspace(0.01, math.pi - 0.01, 50):
-        _, _, _, _, l1, l2, dl1, dl2, _, _ = geometry(th, L1, L2, L3, P.rho1, P.rho3)
+        _, _, _, _, l1, l2, dl1, dl2, _, _, _, _ = geometry(th, L1, L2, L3, P.rho1, P.rho3)
         # independent: l1^2 = L1^2 + L2^2 - 2 L1 L2 cos(theta), l2 with pi - theta
         c1 = math.sqrt(L1 ** 2 + L2 ** 2 - 2 * L1 * L2 * math.cos(th))
         c2 = math.sqrt(L3 ** 2 + L2 ** 2 + 2 * L3 * L2 * math.cos(th))
@@ -48,23 +48,41 @@ def test_muscle_lengths_match_law_of_cosines():
 
 def test_geometry_limits_at_zero_and_pi():
     L1, L2, L3 = P.L1_m, P.L2_m, P.L3_m
-    _, _, _, _, l1, l2, dl1, dl2, _, _ = geometry(math.pi, L1, L2, L3, P.rho1, P.rho3)
+    _, _, _, _, l1, l2, dl1, dl2, _, _, _, _ = geometry(math.pi, L1, L2, L3, P.rho1, P.rho3)
     assert (l1, l2, dl1, dl2) == (L1 + L2, L2 - L3, 0.0, 0.0)
-    _, _, _, _, l1, l2, dl1, dl2, _, _ = geometry(0.0, L1, L2, L3, P.rho1, P.rho3)
+    _, _, _, _, l1, l2, dl1, dl2, _, _, _, _ = geometry(0.0, L1, L2, L3, P.rho1, P.rho3)
     assert (l1, l2, dl1, dl2) == (L2 - L1, L2 + L3, 0.0, 0.0)
     # the limits are the values approached from inside
-    _, _, _, _, l1, l2, _, _, _, _ = geometry(math.pi - 1e-7, L1, L2, L3, P.rho1, P.rho3)
+    _, _, _, _, l1, l2, _, _, _, _, _, _ = geometry(math.pi - 1e-7, L1, L2, L3, P.rho1, P.rho3)
     assert l1 == pytest.approx(L1 + L2, rel=1e-9) and l2 == pytest.approx(L2 - L3, rel=1e-9)
-    _, _, _, _, l1, l2, _, _, _, _ = geometry(1e-7, L1, L2, L3, P.rho1, P.rho3)
+    _, _, _, _, l1, l2, _, _, _, _, _, _ = geometry(1e-7, L1, L2, L3, P.rho1, P.rho3)
     assert l1 == pytest.approx(L2 - L1, rel=1e-9) and l2 == pytest.approx(L2 + L3, rel=1e-9)
+
+
+def test_geometry_equals_the_literal_3a_3d():
+    """The kernel's triangle form of (3a)-(3d) gives the seed's printed forms' numbers."""
+    from plant.geometry import geometry_literal
+    L1, L2, L3 = P.L1_m, P.L2_m, P.L3_m
+    for th in np.linspace(1e-3, math.pi - 1e-3, 97):
+        fast = geometry(th, L1, L2, L3, P.rho1, P.rho3)
+        lit = geometry_literal(th, L1, L2, L3, P.rho1, P.rho3)
+        for name, a, b in zip(("sphi", "cphi", "spsi", "cpsi", "l1", "l2", "dl1", "dl2",
+                               "dphi", "dpsi", "sth", "cth"), fast, lit):
+            assert a == pytest.approx(b, rel=1e-12, abs=1e-15), (name, th)
+    # at the ends both give the seed's limits (sin of the angles within rounding)
+    for th in (0.0, math.pi):
+        fast = geometry(th, L1, L2, L3, P.rho1, P.rho3)
+        lit = geometry_literal(th, L1, L2, L3, P.rho1, P.rho3)
+        for a, b in zip(fast, lit):
+            assert a == pytest.approx(b, rel=1e-12, abs=1e-15)
 
 
 def test_angle_derivative_limits():
     # seed: lim_{theta->pi} dphi/dtheta = -(1 + rho1)/2, lim_{theta->0} = -(1 + 1/rho1)/2
-    _, _, _, _, _, _, _, _, dphi, dpsi = geometry(math.pi, P.L1_m, P.L2_m, P.L3_m, P.rho1, P.rho3)
+    _, _, _, _, _, _, _, _, dphi, dpsi, _, _ = geometry(math.pi, P.L1_m, P.L2_m, P.L3_m, P.rho1, P.rho3)
     assert dphi == pytest.approx(-0.5 * (1 + P.rho1))
     assert dpsi == pytest.approx(0.5 * (1 + 1 / P.rho3))
-    _, _, _, _, _, _, _, _, dphi, dpsi = geometry(0.0, P.L1_m, P.L2_m, P.L3_m, P.rho1, P.rho3)
+    _, _, _, _, _, _, _, _, dphi, dpsi, _, _ = geometry(0.0, P.L1_m, P.L2_m, P.L3_m, P.rho1, P.rho3)
     assert dphi == pytest.approx(-0.5 * (1 + 1 / P.rho1))
     assert dpsi == pytest.approx(0.5 * (1 + P.rho3))
 
@@ -366,13 +384,13 @@ def test_length_derivatives_equal_47c_47d_and_stay_accurate_at_the_ends():
     from plant.geometry import angle_derivatives, interior_angles, length_derivatives_literal
     L1, L2, L3 = P.L1_m, P.L2_m, P.L3_m
     for th in np.linspace(0.05, math.pi - 0.05, 40):
-        sphi, cphi, spsi, cpsi, l1, l2, dl1, dl2, dphi, dpsi = geometry(th, L1, L2, L3, P.rho1, P.rho3)
+        sphi, cphi, spsi, cpsi, l1, l2, dl1, dl2, dphi, dpsi, _, _ = geometry(th, L1, L2, L3, P.rho1, P.rho3)
         lit = length_derivatives_literal(th, L2, sphi, cphi, spsi, cpsi, dphi, dpsi)
         assert dl1 == pytest.approx(lit[0], rel=1e-10) and dl2 == pytest.approx(lit[1], rel=1e-10)
     # within 1e-8 rad of the ends the literal forms are 0/0; ours match the
     # closed form of the law of cosines there
     for th in (1e-8, 1e-6, math.pi - 1e-6, math.pi - 1e-8):
-        _, _, _, _, l1, l2, dl1, dl2, _, _ = geometry(th, L1, L2, L3, P.rho1, P.rho3)
+        _, _, _, _, l1, l2, dl1, dl2, _, _, _, _ = geometry(th, L1, L2, L3, P.rho1, P.rho3)
         c1 = math.sqrt(L1 ** 2 + L2 ** 2 - 2 * L1 * L2 * math.cos(th))
         c2 = math.sqrt(L3 ** 2 + L2 ** 2 + 2 * L3 * L2 * math.cos(th))
         assert dl1 == pytest.approx(L1 * L2 * math.sin(th) / c1, rel=1e-6)
