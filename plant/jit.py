@@ -67,7 +67,33 @@ def _configure_cache() -> None:
 
 _configure_cache()
 
+
+def _configure_llvm() -> None:
+    """Let LLVM vectorise loops that need many runtime aliasing checks.
+
+    The plant step's unit loops read and write a dozen rows of ``ms`` and
+    ``pmu``; LLVM cannot prove the rows disjoint at compile time and by
+    default refuses a loop needing more than 8 pointer comparisons.  Raising
+    the limits changes which loops get a vector version, never the arithmetic
+    (numba enables no fast-math, so vector and scalar code give the same bits;
+    the tests check it).  These are process-wide LLVM options, set before
+    anything compiles.
+    """
+    import llvmlite.binding as llvm
+    llvm.set_option("", "-runtime-memory-check-threshold=256")
+    llvm.set_option("", "-vectorize-memory-check-threshold=512")
+    llvm.set_option("", "-force-vector-interleave=1")
+
+
+_configure_llvm()
+
 law = njit(cache=True, error_model="numpy", _nrt=False)
+
+#: ``law`` inlined into its callers by numba itself (``inline="always"``), for
+#: the few laws called inside a loop that must vectorise: LLVM declines to
+#: inline a function as large as ``plant.muscle.motor_unit_update``, and a
+#: call in a loop body stops the loop vectoriser.
+law_inline = njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 
 
 def _renamed(fn, suffix):

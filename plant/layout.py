@@ -9,10 +9,13 @@ documented with their units.  Muscle quantities are in the seed's units
 Arrays (one individual):
 
 - ``pj``   : ``(NPJ,)`` float64, joint / scalar parameters (``PJ_*``).
-- ``pmu``  : ``(n_mu, NPMU)`` float64, per-motor-unit parameters (``PMU_*``).
+- ``pmu``  : ``(NPMU, n_mu)`` float64, per-motor-unit parameters (``PMU_*``),
+  one row per field so that the step's unit loop reads contiguous rows and
+  vectorises.
 - ``pm``   : ``(2, NPM)`` float64, per-muscle parameters (``PM_*``).
 - ``js``   : ``(NJS,)`` float64, joint state (``JS_*``), mutated by a step.
-- ``ms``   : ``(n_mu, NMS)`` float64, motor-unit state (``MS_*``), mutated.
+- ``ms``   : ``(NMS, n_mu)`` float64, motor-unit state (``MS_*``), mutated;
+  one row per field, like ``pmu``.
 - ``mo``   : ``(2, NMO)`` float64, per-muscle outputs of the last step (``MO_*``).
 - ``sens`` : ``(N_SENS,)`` float64, afferent drive of the last step (``S_*``) [Hz].
 
@@ -112,7 +115,8 @@ MS_ZETA = 5        # desensitization second block zeta (40b) [-]
 MS_TSEC = 6        # SEC tension T_SEC (37) of the last step [gf]
 MS_P_PREV = 7      # p of the previous step (input of (39)) [0/1]
 MS_REGION = 8      # branch of the last step (REGION_*)
-NMS = 9
+MS_DTSEC = 9       # dT_SEC/dl of the last step [gf/cm] (for (48))
+NMS = 10
 
 REGION_INACTIVE = 0.0   # T_C == 0: x1 = l, no force (seed-notes item 8)
 REGION_HILL = 1.0       # (32)-(35)

@@ -9,7 +9,8 @@ them.  Departures from the literal seed are numbered as in
 
 import math
 
-from plant.jit import law
+from plant.jit import law, law_inline
+from plant.vecmath import exp_v
 
 from plant.layout import (
     REGION_FAST,
@@ -70,22 +71,22 @@ def tension_length(l, l0):
     return A, dA_dlam / l0
 
 
-@law
+@law_inline
 def sec_stiffness(x2, K0, alpha_s):
     """SEC stiffness K_SEC(x2) (18a) and dK_SEC/dx2 [gf/cm^2], for x2 >= 0.
 
     ``K_SEC = K0 (e^{a x2} - 1)/(a x2)``, ``K_SEC = K0`` at x2 = 0 (seed IV.A).
     The derivative is (53)'s bracket ``K_0 = (K0 e^{a x2} - K_SEC)/x2``
-    (seed-notes item 17), with its series near x2 = 0.
+    (seed-notes item 17), with its series near x2 = 0.  Branch-free (the exp
+    is taken on both paths) so that the unit loop of ``plant_step`` vectorises;
+    for x2 < 0 it returns some finite or non-finite number that callers
+    discard.
     """
     ax = alpha_s * x2
-    if ax < 1e-4:
-        K = K0 * (1.0 + ax * (0.5 + ax / 6.0))  # series of (18a)
-        dK = K0 * alpha_s * (0.5 + ax / 3.0)  # series of (53)'s K_0
-        return K, dK
-    e = math.exp(ax)  # one exp serves both (the series covers small ax)
-    K = K0 * (e - 1.0) / ax  # seed (18a)
-    dK = (K0 * e - K) / x2  # seed (53): K_0
+    e = exp_v(ax)  # one exp serves both (the series covers small ax); exp_v: plant.vecmath
+    small = ax < 1e-4
+    K = K0 * (1.0 + ax * (0.5 + ax / 6.0)) if small else K0 * (e - 1.0) / ax  # series of (18a); seed (18a)
+    dK = K0 * alpha_s * (0.5 + ax / 3.0) if small else (K0 * e - K) / x2  # series of (53)'s K_0; seed (53)
     return K, dK
 
 
@@ -132,7 +133,7 @@ def desens_second_block(zeta, h, c0_nom):
     return zeta_new, 0.05 * zeta_new * c0_nom  # seed (40b)
 
 
-@law
+@law_inline
 def motor_unit_update(l, A, dA, qc, x1_old, x1dot_old, K0, alpha_s, a, b, dt,
                       force_region, force_cap):
     """One step of a motor unit's CE/damper/SEC at muscle length l = l(t - dt).
@@ -153,31 +154,32 @@ def motor_unit_update(l, A, dA, qc, x1_old, x1dot_old, K0, alpha_s, a, b, dt,
     tc = qc * A  # seed (10a), A(l(t-dt)/l0): seed-notes item 4
     dtc = qc * dA
     held = force_region >= 0.0
-
-    if (not held and tc <= 0.0) or (held and force_region == REGION_INACTIVE):
-        # seed-notes item 8: T_C = 0 -> k infinite, v = 0, no force, x1 = l.
-        return 0.0, 0.0, l, 0.0, REGION_INACTIVE, 0.0
-
+    # Everything every branch needs, both exps included, is computed first and
+    # on every path: plant_step's unit loop then has no call inside a branch
+    # and LLVM vectorises it across units (docs/architecture.md).  The values
+    # a branch does not use are discarded, non-finite or not.
     v = b * tc / a  # seed (21)/(22): v = b / k, k = a / T_C
     x2_old = l - x1_old  # seed IV.A: x2 u(x2) = l - x1
-    if (not held and x2_old < 0.0) or (held and force_region == REGION_SLACK):
-        # seed-notes item 15: slack tendon, the unloaded CE shortens at v.
-        return 0.0, 0.0, l - v * dt, -v, REGION_SLACK, 0.0
-
     K, dK = sec_stiffness(x2_old, K0, alpha_s)  # seed (18a), (53)
     if held:
         capped = force_cap
     else:
         capped = 1.0 if x1dot_old > 0.1 * v else 0.0  # seed-notes item 14
-    if capped > 0.0:
-        x1dot_b = 0.1 * v
-        dx1dot_b = 0.1 * b * dtc / a
-    else:
-        x1dot_b = x1dot_old
-        dx1dot_b = 0.0
+    x1dot_b = 0.1 * v if capped > 0.0 else x1dot_old
+    dx1dot_b = 0.1 * b * dtc / a if capped > 0.0 else 0.0
     den = b - x1dot_b
     B = (tc + a) / den  # seed (20): B = (T_C + a)/(b - x1dot)
     x1dot = (K * x2_old - tc) / B  # seed (32)
+    tau_b = B / K  # seed (33)
+    E = exp_v(-dt / tau_b)  # seed (35)
+
+    if (not held and tc <= 0.0) or (held and force_region == REGION_INACTIVE):
+        # seed-notes item 8: T_C = 0 -> k infinite, v = 0, no force, x1 = l.
+        return 0.0, 0.0, l, 0.0, REGION_INACTIVE, 0.0
+
+    if (not held and x2_old < 0.0) or (held and force_region == REGION_SLACK):
+        # seed-notes item 15: slack tendon, the unloaded CE shortens at v.
+        return 0.0, 0.0, l - v * dt, -v, REGION_SLACK, 0.0
 
     if held:
         region = force_region
@@ -201,15 +203,9 @@ def motor_unit_update(l, A, dA, qc, x1_old, x1dot_old, K0, alpha_s, a, b, dt,
         return T, dT, x1, x1dot, region, capped
 
     # Hill region
-    tau_b = B / K  # seed (33)
-    E = math.exp(-dt / tau_b)
     g = l - tc / K  # seed (35): l - (tau_B / B) Q_C A
     x1 = x1_old * E + g * (1.0 - E)  # seed (35)
     x2_new = l - x1
-    if x2_new > 0.0:
-        T = K * x2_new  # seed (37)
-    else:
-        T = 0.0  # seed (37): u(l - x1)
     # exact derivative of (35)-(37) with the state held (seed-notes item 17)
     dB = (dtc * den + (tc + a) * dx1dot_b) / (den * den)
     dtau = (dB * K - B * dK) / (K * K)
@@ -217,7 +213,9 @@ def motor_unit_update(l, A, dA, qc, x1_old, x1dot_old, K0, alpha_s, a, b, dt,
     dg = 1.0 - (dtc * K - tc * dK) / (K * K)
     dx1 = x1_old * dE + dg * (1.0 - E) - g * dE
     if x2_new > 0.0:
+        T = K * x2_new  # seed (37)
         dT = dK * x2_new + K * (1.0 - dx1)  # seed (50)-(51) form
     else:
+        T = 0.0  # seed (37): u(l - x1)
         dT = 0.0
     return T, dT, x1, x1dot, region, capped

@@ -68,7 +68,8 @@ class PlantArrays(NamedTuple):
     """Kernel arrays of one parameter set, laid out per ``plant/layout.py``.
 
     pj:  ``(NPJ,)`` float64, joint / scalar parameters (``PJ_*``), SI.
-    pmu: ``(n_mu, NPMU)`` float64, per-motor-unit parameters (``PMU_*``), gf/cm/s.
+    pmu: ``(NPMU, n_mu)`` float64, per-motor-unit parameters (``PMU_*``), gf/cm/s;
+         one row per field.
     pm:  ``(2, NPM)`` float64, per-muscle parameters (``PM_*``), gf/cm.
     """
     pj: np.ndarray
@@ -589,18 +590,18 @@ class PlantParams:
         pj[L.PJ_RATE_MAX] = self.rate_max_hz
 
         tab = self._unit_table
-        pmu = np.zeros((self.n_mu, L.NPMU), dtype=np.float64)
-        pmu[:, L.PMU_MUSCLE] = tab["muscle"]
-        pmu[:, L.PMU_TYPE] = tab["type"]
-        pmu[:, L.PMU_TAU] = tab["tau_s"]
-        pmu[:, L.PMU_QDECAY] = np.exp(-self.dt_s / tab["tau_s"])          # seed (38)
-        pmu[:, L.PMU_C0_NOM] = tab["c0_gf"]
-        pmu[:, L.PMU_KMIN] = tab["k_min"]
-        pmu[:, L.PMU_KSEC0] = tab["k_sec0_gf_per_cm"]
-        pmu[:, L.PMU_A] = self.hill_a_gf
-        pmu[:, L.PMU_B] = tab["b_cm_per_s"]
-        pmu[:, L.PMU_L0] = tab["l0_cm"]
-        pmu[:, L.PMU_ALPHA_S] = self.alpha_sec_per_cm
+        pmu = np.zeros((L.NPMU, self.n_mu), dtype=np.float64)
+        pmu[L.PMU_MUSCLE] = tab["muscle"]
+        pmu[L.PMU_TYPE] = tab["type"]
+        pmu[L.PMU_TAU] = tab["tau_s"]
+        pmu[L.PMU_QDECAY] = np.exp(-self.dt_s / tab["tau_s"])          # seed (38)
+        pmu[L.PMU_C0_NOM] = tab["c0_gf"]
+        pmu[L.PMU_KMIN] = tab["k_min"]
+        pmu[L.PMU_KSEC0] = tab["k_sec0_gf_per_cm"]
+        pmu[L.PMU_A] = self.hill_a_gf
+        pmu[L.PMU_B] = tab["b_cm_per_s"]
+        pmu[L.PMU_L0] = tab["l0_cm"]
+        pmu[L.PMU_ALPHA_S] = self.alpha_sec_per_cm
 
         pm = np.zeros((2, L.NPM), dtype=np.float64)
         pm[:, L.PM_L0] = (self.l0_1_cm, self.l0_2_cm)

@@ -103,11 +103,11 @@ def _batch_impl(pj, pmu, pm, pulses, theta0, omega0, ext, js, ms, mo, sens, pbuf
                 o_sens[i, t, k] = si[k]
             if rec_units:
                 for u in range(n_mu):
-                    o_c0[i, t, u] = msi[u, MS_C0]
-                    o_qc[i, t, u] = msi[u, MS_QC]
-                    o_x1[i, t, u] = msi[u, MS_X1]
-                    o_tsec[i, t, u] = msi[u, MS_TSEC]
-                    o_region[i, t, u] = np.int8(msi[u, MS_REGION])
+                    o_c0[i, t, u] = msi[MS_C0, u]
+                    o_qc[i, t, u] = msi[MS_QC, u]
+                    o_x1[i, t, u] = msi[MS_X1, u]
+                    o_tsec[i, t, u] = msi[MS_TSEC, u]
+                    o_region[i, t, u] = np.int8(msi[MS_REGION, u])
 
 
 _batch_parallel, _batch_serial = parallel_and_serial(_batch_impl)
@@ -157,7 +157,7 @@ def simulate_batch(params, pulses, theta0, omega0=0.0, ext_torque=None, *,
         ext = np.ascontiguousarray(e)
     pj, pmu, pm = params.kernel_arrays()
     js = np.zeros((n_pop, NJS))
-    ms = np.zeros((n_pop, n_mu, NMS))
+    ms = np.zeros((n_pop, NMS, n_mu))
     mo = np.zeros((n_pop, 2, NMO))
     sens = np.zeros((n_pop, N_SENS))
     pbuf = np.zeros((n_pop, n_mu), dtype=np.uint8)

@@ -17,14 +17,14 @@ One step from t - dt to t, in the seed's order:
 
 import math
 
-from plant.jit import law
+from plant.jit import law, law_inline
 
 from plant.geometry import geometry
 from plant.layout import (
     JS_CONTACT_F, JS_DPRIME, JS_LIMIT, JS_OMEGA, JS_STEP, JS_THETA, JS_TORQUE_EXT,
     JS_TS, JS_SPHI, JS_CPHI, JS_SPSI, JS_CPSI, JS_L1, JS_L2, JS_DL1, JS_DL2, JS_DPHI,
     JS_DPSI, JS_STH, JS_CTH, MO_DFDL, MO_FORCE, MO_LENGTH, MO_VELOCITY, MS_C0, MS_P_PREV, MS_QC,
-    MS_REGION, MS_TSEC, MS_X1, MS_X1DOT, MS_Y, MS_ZETA, NJS, PJ_BS, PJ_CHI, PJ_DESENS_EPS, PJ_DPRIME_FD, PJ_DT, PJ_FD_H,
+    MS_DTSEC, MS_REGION, MS_TSEC, MS_X1, MS_X1DOT, MS_Y, MS_ZETA, NJS, PJ_BS, PJ_CHI, PJ_DESENS_EPS, PJ_DPRIME_FD, PJ_DT, PJ_FD_H,
     PJ_FMULT, PJ_G, PJ_GF_TO_N, PJ_IJ, PJ_KS, PJ_L1, PJ_L2, PJ_L3, PJ_LCOM,
     PJ_MASS, PJ_OBS_ANGLE, PJ_OBS_ARM, PJ_OBS_B, PJ_OBS_DIR, PJ_OBS_K, PJ_OBS_ON,
     PJ_RHO1, PJ_RHO3, PJ_STOP0, PM_ALPHA, PM_KPEC0, PM_L0, PMU_A, PMU_ALPHA_S,
@@ -90,6 +90,84 @@ def _muscle_force(pj, pm, m, l_cm, sum_tsec, sum_dtsec):
     return F, dF
 
 
+@law_inline
+def _unit_drive(pmu, ms, u, pulse, decimate, eps):
+    """Desensitization (39)-(40b) and Q_C (38) of unit ``u`` for this step.
+
+    Reads the unit's state, stores nothing.  Returns ``(p, y, zeta, C0, Q_C)``
+    with ``p`` the pulse as 0.0/1.0.  Branch-free (the decimated block is
+    evaluated every step and kept on every 10th) so the unit loop vectorises.
+    """
+    p = 1.0 if pulse != 0 else 0.0
+    y, z = desens_first_block(ms[MS_Y, u], ms[MS_P_PREV, u], eps)  # seed (39)
+    zeta_d, c0_d = desens_second_block(ms[MS_ZETA, u], z, pmu[PMU_C0_NOM, u])  # seed (40a), (40b)
+    zeta = zeta_d if decimate else ms[MS_ZETA, u]
+    c0 = c0_d if decimate else ms[MS_C0, u]
+    qc = contractile_force(ms[MS_QC, u], pmu[PMU_QDECAY, u], p, c0)  # seed (38)
+    return p, y, zeta, c0, qc
+
+
+@law_inline
+def _drive_unit(pmu, ms, u, pulses, decimate, eps):
+    """Store unit ``u``'s desensitization state and Q_C for this step (38)-(40b)."""
+    p, y, zeta, c0, qc = _unit_drive(pmu, ms, u, pulses[u], decimate, eps)
+    ms[MS_Y, u] = y
+    ms[MS_ZETA, u] = zeta
+    ms[MS_C0, u] = c0
+    ms[MS_QC, u] = qc
+    ms[MS_P_PREV, u] = p
+
+
+@law_inline
+def _update_unit(pmu, ms, u, dt, l1, A1, dA1, l2, A2, dA2):
+    """Store unit ``u``'s CE/SEC/damper update (32)-(37) at l(t - dt)."""
+    first = pmu[PMU_MUSCLE, u] == 0.0
+    l = l1 if first else l2
+    A = A1 if first else A2
+    dA = dA1 if first else dA2
+    T, dT, x1, x1dot, region, capped = motor_unit_update(
+        l, A, dA, ms[MS_QC, u], ms[MS_X1, u], ms[MS_X1DOT, u], pmu[PMU_KSEC0, u],
+        pmu[PMU_ALPHA_S, u], pmu[PMU_A, u], pmu[PMU_B, u], dt, -1.0, 0.0)  # seed (32)-(37)
+    ms[MS_X1, u] = x1
+    ms[MS_X1DOT, u] = x1dot
+    ms[MS_TSEC, u] = T
+    ms[MS_DTSEC, u] = dT
+    ms[MS_REGION, u] = region
+
+
+@law
+def _fd_unit_sums(pmu, ms, pulses, decimate, eps, dt, l1, A1, dA1, l2, A2, dA2,
+                  l1p, A1p, dA1p, l2p, A2p, dA2p, l1n, A1n, dA1n, l2n, A2n, dA2n):
+    """Summed SEC tensions at theta_0 + h and theta_0 - h for the finite-difference D'.
+
+    Each unit's branch and cap flag are those it takes at theta_0 this step
+    (seed-notes item 18).  Runs on the state before the step's update.
+    Returns ``(sum T_p muscle 1, muscle 2, sum T_n muscle 1, muscle 2)`` [gf].
+    """
+    sTp1 = 0.0
+    sTp2 = 0.0
+    sTn1 = 0.0
+    sTn2 = 0.0
+    for u in range(pmu.shape[1]):
+        first = pmu[PMU_MUSCLE, u] == 0.0
+        _, _, _, _, qc = _unit_drive(pmu, ms, u, pulses[u], decimate, eps)
+        x1o = ms[MS_X1, u]
+        x1do = ms[MS_X1DOT, u]
+        K0 = pmu[PMU_KSEC0, u]
+        al = pmu[PMU_ALPHA_S, u]
+        a = pmu[PMU_A, u]
+        b = pmu[PMU_B, u]
+        if first:
+            r = motor_unit_update(l1, A1, dA1, qc, x1o, x1do, K0, al, a, b, dt, -1.0, 0.0)
+            sTp1 += motor_unit_update(l1p, A1p, dA1p, qc, x1o, x1do, K0, al, a, b, dt, r[4], r[5])[0]
+            sTn1 += motor_unit_update(l1n, A1n, dA1n, qc, x1o, x1do, K0, al, a, b, dt, r[4], r[5])[0]
+        else:
+            r = motor_unit_update(l2, A2, dA2, qc, x1o, x1do, K0, al, a, b, dt, -1.0, 0.0)
+            sTp2 += motor_unit_update(l2p, A2p, dA2p, qc, x1o, x1do, K0, al, a, b, dt, r[4], r[5])[0]
+            sTn2 += motor_unit_update(l2n, A2n, dA2n, qc, x1o, x1do, K0, al, a, b, dt, r[4], r[5])[0]
+    return sTp1, sTp2, sTn1, sTn2
+
+
 @law
 def plant_init(pj, pmu, pm, theta0, omega0, js, ms, mo, sens):
     """Fill a fresh plant state at ``theta0`` [rad], ``omega0`` [rad/s].
@@ -107,17 +185,18 @@ def plant_init(pj, pmu, pm, theta0, omega0, js, ms, mo, sens):
     _store_geometry(js, sphi, cphi, spsi, cpsi, l1m, l2m, dl1, dl2, dphi, dpsi, sth, cth)
     l1 = l1m * M_TO_CM
     l2 = l2m * M_TO_CM
-    for u in range(pmu.shape[0]):
-        l = l1 if pmu[u, PMU_MUSCLE] == 0.0 else l2
-        ms[u, MS_QC] = 0.0
-        ms[u, MS_X1] = l
-        ms[u, MS_X1DOT] = 0.0
-        ms[u, MS_C0] = pmu[u, PMU_C0_NOM]
-        ms[u, MS_Y] = 0.0
-        ms[u, MS_ZETA] = 20.0
-        ms[u, MS_TSEC] = 0.0
-        ms[u, MS_P_PREV] = 0.0
-        ms[u, MS_REGION] = REGION_INACTIVE
+    for u in range(pmu.shape[1]):
+        l = l1 if pmu[PMU_MUSCLE, u] == 0.0 else l2
+        ms[MS_QC, u] = 0.0
+        ms[MS_X1, u] = l
+        ms[MS_X1DOT, u] = 0.0
+        ms[MS_C0, u] = pmu[PMU_C0_NOM, u]
+        ms[MS_Y, u] = 0.0
+        ms[MS_ZETA, u] = 20.0
+        ms[MS_TSEC, u] = 0.0
+        ms[MS_DTSEC, u] = 0.0
+        ms[MS_P_PREV, u] = 0.0
+        ms[MS_REGION, u] = REGION_INACTIVE
     F1, dF1 = _muscle_force(pj, pm, 0, l1, 0.0, 0.0)
     F2, dF2 = _muscle_force(pj, pm, 1, l2, 0.0, 0.0)
     mo[0, MO_LENGTH] = l1m
@@ -207,70 +286,42 @@ def plant_step(pj, pmu, pm, js, ms, mo, sens, pulses, ext_torque):
         A2p, dA2p = tension_length(l2p, pm[1, PM_L0])
         A1n, dA1n = tension_length(l1n, pm[0, PM_L0])
         A2n, dA2n = tension_length(l2n, pm[1, PM_L0])
-    sT1 = 0.0
-    sT2 = 0.0
-    sdT1 = 0.0
-    sdT2 = 0.0
     sTp1 = 0.0
     sTp2 = 0.0
     sTn1 = 0.0
     sTn2 = 0.0
+    if fd:
+        sTp1, sTp2, sTn1, sTn2 = _fd_unit_sums(
+            pmu, ms, pulses, decimate, eps, dt, l1, A1, dA1, l2, A2, dA2,
+            l1p, A1p, dA1p, l2p, A2p, dA2p, l1n, A1n, dA1n, l2n, A2n, dA2n)
+    n_mu = pmu.shape[1]
+    # Two passes over the units, each a loop LLVM vectorises across units: no
+    # call survives inlining, the ms/pmu rows are contiguous, and plant.jit
+    # raises LLVM's limit on the runtime aliasing checks such loops need.
+    for u in range(n_mu):
+        _drive_unit(pmu, ms, u, pulses, decimate, eps)
+    for u in range(n_mu):
+        _update_unit(pmu, ms, u, dt, l1, A1, dA1, l2, A2, dA2)
+    # the per-muscle sums, in unit order (a separate loop: a floating-point sum
+    # would stop the loop above from vectorising)
+    sT1 = 0.0
+    sT2 = 0.0
+    sdT1 = 0.0
+    sdT2 = 0.0
     bulge1 = 0.0
     bulge2 = 0.0
     n1 = 0
     n2 = 0
-    for u in range(pmu.shape[0]):
-        first = pmu[u, PMU_MUSCLE] == 0.0
-        l = l1 if first else l2
-        p = 1.0 if pulses[u] != 0 else 0.0
-        y, z = desens_first_block(ms[u, MS_Y], ms[u, MS_P_PREV], eps)  # seed (39)
-        ms[u, MS_Y] = y
-        c0 = ms[u, MS_C0]
-        if decimate:
-            zeta, c0 = desens_second_block(ms[u, MS_ZETA], z, pmu[u, PMU_C0_NOM])  # seed (40a), (40b)
-            ms[u, MS_ZETA] = zeta
-            ms[u, MS_C0] = c0
-        qc = contractile_force(ms[u, MS_QC], pmu[u, PMU_QDECAY], p, c0)  # seed (38)
-        ms[u, MS_QC] = qc
-        x1o = ms[u, MS_X1]
-        x1do = ms[u, MS_X1DOT]
-        K0 = pmu[u, PMU_KSEC0]
-        al = pmu[u, PMU_ALPHA_S]
-        a = pmu[u, PMU_A]
-        b = pmu[u, PMU_B]
-        l0 = pmu[u, PMU_L0]
-        A = A1 if first else A2
-        dA = dA1 if first else dA2
-        T, dT, x1, x1dot, region, capped = motor_unit_update(
-            l, A, dA, qc, x1o, x1do, K0, al, a, b, dt, -1.0, 0.0)  # seed (32)-(37)
-        if fd:
-            if first:
-                Tp = motor_unit_update(l1p, A1p, dA1p, qc, x1o, x1do, K0, al, a, b, dt, region, capped)[0]
-                Tn = motor_unit_update(l1n, A1n, dA1n, qc, x1o, x1do, K0, al, a, b, dt, region, capped)[0]
-            else:
-                Tp = motor_unit_update(l2p, A2p, dA2p, qc, x1o, x1do, K0, al, a, b, dt, region, capped)[0]
-                Tn = motor_unit_update(l2n, A2n, dA2n, qc, x1o, x1do, K0, al, a, b, dt, region, capped)[0]
-        else:
-            Tp = 0.0
-            Tn = 0.0
-        ms[u, MS_X1] = x1
-        ms[u, MS_X1DOT] = x1dot
-        ms[u, MS_TSEC] = T
-        ms[u, MS_REGION] = region
-        ms[u, MS_P_PREV] = p
-        bulge = max(l0 - x1, 0.0)
-        if first:
-            sT1 += T  # seed (30)
-            sdT1 += dT  # seed (48)
-            sTp1 += Tp
-            sTn1 += Tn
+    for u in range(n_mu):
+        bulge = max(pmu[PMU_L0, u] - ms[MS_X1, u], 0.0)
+        if pmu[PMU_MUSCLE, u] == 0.0:
+            sT1 += ms[MS_TSEC, u]  # seed (30)
+            sdT1 += ms[MS_DTSEC, u]  # seed (48)
             bulge1 += bulge
             n1 += 1
         else:
-            sT2 += T
-            sdT2 += dT
-            sTp2 += Tp
-            sTn2 += Tn
+            sT2 += ms[MS_TSEC, u]
+            sdT2 += ms[MS_DTSEC, u]
             bulge2 += bulge
             n2 += 1
 

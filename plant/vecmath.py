@@ -9,8 +9,9 @@ calls, and a call inside a conditional block (the motor-unit loop of the plant
 has several) stops the loop from being vectorised at all.  The usual escape,
 Intel's SVML, is not there: the pip llvmlite is not SVML-patched (``numba -s``
 shows "llvmlite Using SVML Patched LLVM: False").  ``exp_v`` is small and
-contains no calls, so LLVM inlines it into the caller (a plain ``law``
-function is enough, no ``inline="always"``) and vectorises the caller's loop.
+contains no calls; numba inlines it into the caller (``law_inline``: LLVM
+alone declines to inline into a caller as large as ``plant_step``) and LLVM
+vectorises the caller's loop.
 """
 
 import plant.jit  # noqa: F401  (first: points the numba cache at this code version)
@@ -19,7 +20,7 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
-from plant.jit import law
+from plant.jit import law_inline
 
 __all__ = ["exp_v"]
 
@@ -60,7 +61,7 @@ _X_MIN = -745.1332191019412       # exp(x) rounds to 0.0 at and below this
 _INF = float("inf")
 
 
-@law
+@law_inline
 def _pow2(m):
     """2.0 ** m for an integral float64 m in [-1022, 1023], from its exponent bits."""
     # m + 2**52 + 1023 is exact and its significand bits are m + 1023, so
@@ -69,7 +70,7 @@ def _pow2(m):
     return _as_float64(_as_int64(m + _POW2_BIAS) << 52)
 
 
-@law
+@law_inline
 def exp_v(x):
     """exp(x) for a float64 x, branch-free; vectorises inside numba loops.
 

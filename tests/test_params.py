@@ -306,7 +306,7 @@ def test_kernel_arrays_layout():
     p = PlantParams()
     a = p.kernel_arrays()
     assert isinstance(a, PlantArrays)
-    assert a.pj.shape == (L.NPJ,) and a.pmu.shape == (p.n_mu, L.NPMU) and a.pm.shape == (2, L.NPM)
+    assert a.pj.shape == (L.NPJ,) and a.pmu.shape == (L.NPMU, p.n_mu) and a.pm.shape == (2, L.NPM)
     for x in a:
         assert x.dtype == np.float64 and x.flags.c_contiguous and x.flags.writeable
         assert np.all(np.isfinite(x))
@@ -319,19 +319,19 @@ def test_kernel_arrays_layout():
     assert pj[L.PJ_OBS_ARM] == pytest.approx(0.3) and pj[L.PJ_OBS_DIR] == 1.0
     assert pj[L.PJ_RATE_MAX] == 200.0 and pj[L.PJ_FMULT] == 40.0
     assert pj[L.PJ_RHO1] == pytest.approx(p.rho1)
-    assert pmu[:, L.PMU_MUSCLE].tolist() == p.mu_muscle.tolist()
-    assert pmu[:, L.PMU_TYPE].tolist() == p.mu_type.tolist()
+    assert pmu[L.PMU_MUSCLE].tolist() == p.mu_muscle.tolist()
+    assert pmu[L.PMU_TYPE].tolist() == p.mu_type.tolist()
     # unit 0 is an S unit of muscle 1, unit 7 its FF unit, unit 8 muscle 2's first S
-    assert pmu[0, L.PMU_TAU] == 0.035 and pmu[7, L.PMU_TAU] == 0.010
-    assert pmu[0, L.PMU_QDECAY] == pytest.approx(math.exp(-0.010 / 0.035), rel=1e-15)
-    assert pmu[7, L.PMU_QDECAY] == pytest.approx(math.exp(-1.0), rel=1e-15)
-    assert pmu[0, L.PMU_C0_NOM] == pytest.approx(0.767, rel=REL)
-    assert pmu[7, L.PMU_KSEC0] == pytest.approx(17.12, rel=REL)
-    assert pmu[5, L.PMU_KMIN] == pytest.approx(1.31, rel=REL)
-    assert pmu[8, L.PMU_MUSCLE] == 1.0 and pmu[8, L.PMU_TYPE] == 0.0
-    assert np.all(pmu[:, L.PMU_A] == 4.0) and np.all(pmu[:, L.PMU_B] == 4.0)  # 0.2 * 20 cm/s
-    assert np.all(pmu[:, L.PMU_L0] == 20.0) and np.all(pmu[:, L.PMU_ALPHA_S] == 1.0)
-    np.testing.assert_allclose(pmu[:, L.PMU_C0_NOM] * pmu[:, L.PMU_KMIN] / 4.0,
+    assert pmu[L.PMU_TAU, 0] == 0.035 and pmu[L.PMU_TAU, 7] == 0.010
+    assert pmu[L.PMU_QDECAY, 0] == pytest.approx(math.exp(-0.010 / 0.035), rel=1e-15)
+    assert pmu[L.PMU_QDECAY, 7] == pytest.approx(math.exp(-1.0), rel=1e-15)
+    assert pmu[L.PMU_C0_NOM, 0] == pytest.approx(0.767, rel=REL)
+    assert pmu[L.PMU_KSEC0, 7] == pytest.approx(17.12, rel=REL)
+    assert pmu[L.PMU_KMIN, 5] == pytest.approx(1.31, rel=REL)
+    assert pmu[L.PMU_MUSCLE, 8] == 1.0 and pmu[L.PMU_TYPE, 8] == 0.0
+    assert np.all(pmu[L.PMU_A] == 4.0) and np.all(pmu[L.PMU_B] == 4.0)  # 0.2 * 20 cm/s
+    assert np.all(pmu[L.PMU_L0] == 20.0) and np.all(pmu[L.PMU_ALPHA_S] == 1.0)
+    np.testing.assert_allclose(pmu[L.PMU_C0_NOM] * pmu[L.PMU_KMIN] / 4.0,
                                np.ones(p.n_mu), rtol=1e-15)  # C0 = a/k_min (24b)
     assert pm[0, L.PM_L0] == 20.0 and pm[1, L.PM_ALPHA] == 12.0
     assert pm[0, L.PM_KPEC0] == pytest.approx(0.03984, rel=1e-12)
@@ -343,9 +343,9 @@ def test_kernel_arrays_switches():
     pj, pmu, pm = p.kernel_arrays()
     assert pj[L.PJ_DPRIME_FD] == 1.0 and pj[L.PJ_STOP0] == 0.0 and pj[L.PJ_OBS_ON] == 1.0
     assert pj[L.PJ_OBS_DIR] == -1.0 and pj[L.PJ_OBS_ARM] == 0.2
-    assert pm[1, L.PM_L0] == 21.0 and np.all(pmu[8:, L.PMU_L0] == 21.0)
-    assert np.all(pmu[8:, L.PMU_B] == pytest.approx(0.2 * 21.0))
-    assert pmu[0, L.PMU_QDECAY] == pytest.approx(math.exp(-0.001 / 0.035), rel=1e-15)
+    assert pm[1, L.PM_L0] == 21.0 and np.all(pmu[L.PMU_L0, 8:] == 21.0)
+    assert np.all(pmu[L.PMU_B, 8:] == pytest.approx(0.2 * 21.0))
+    assert pmu[L.PMU_QDECAY, 0] == pytest.approx(math.exp(-0.001 / 0.035), rel=1e-15)
 
 
 def test_kernel_arrays_cached_and_copied():

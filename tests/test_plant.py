@@ -24,7 +24,7 @@ PJ, PMU, PM = P.kernel_arrays()
 def fresh_state(theta0, omega0=0.0, params=P):
     pj, pmu, pm = params.kernel_arrays()
     js = np.zeros(L.NJS)
-    ms = np.zeros((params.n_mu, L.NMS))
+    ms = np.zeros((L.NMS, params.n_mu))
     mo = np.zeros((2, L.NMO))
     s = np.zeros(L.N_SENS)
     plant_init(pj, pmu, pm, theta0, omega0, js, ms, mo, s)
@@ -214,7 +214,7 @@ def test_analytic_dprime_matches_finite_difference():
         b = [x.copy() for x in (js, ms, mo, s)]
         plant_step(PJ, PMU, PM, *a, pulses, 0.0)
         plant_step(pj_fd, PMU, PM, *b, pulses, 0.0)
-        n_active += int(np.any(a[1][:, L.MS_REGION] == L.REGION_HILL))
+        n_active += int(np.any(a[1][L.MS_REGION] == L.REGION_HILL))
         assert a[0][L.JS_DPRIME] == pytest.approx(b[0][L.JS_DPRIME], rel=1e-4)
         # the FD D' changes only D', so the step is otherwise the same
         assert np.array_equal(a[1], b[1])
@@ -228,12 +228,12 @@ def test_muscle_force_derivative_matches_finite_difference():
     for _ in range(200):
         js, ms, mo, s, pulses = random_active_state(rng)
         for u in range(P.n_mu):
-            if ms[u, L.MS_QC] <= 0.0:
+            if ms[L.MS_QC, u] <= 0.0:
                 continue
-            l = ms[u, L.MS_X1] + rng.uniform(0.0, 0.2)
-            l0 = PMU[u, L.PMU_L0]
-            args = (ms[u, L.MS_QC], ms[u, L.MS_X1], ms[u, L.MS_X1DOT], PMU[u, L.PMU_KSEC0],
-                    PMU[u, L.PMU_ALPHA_S], PMU[u, L.PMU_A], PMU[u, L.PMU_B], P.dt_s)
+            l = ms[L.MS_X1, u] + rng.uniform(0.0, 0.2)
+            l0 = PMU[L.PMU_L0, u]
+            args = (ms[L.MS_QC, u], ms[L.MS_X1, u], ms[L.MS_X1DOT, u], PMU[L.PMU_KSEC0, u],
+                    PMU[L.PMU_ALPHA_S, u], PMU[L.PMU_A, u], PMU[L.PMU_B, u], P.dt_s)
             T, dT, _, _, region, cap = motor_unit_update(l, *tension_length(l, l0), *args, -1.0, 0.0)
             h = 1e-6
             Tp = motor_unit_update(l + h, *tension_length(l + h, l0), *args, region, cap)[0]
@@ -270,13 +270,13 @@ def volley(n_on, n_total=400, unit=0):
 
 def test_short_volley_leaves_c0_nominal():
     tr = volley(P.desens_volley_aps - 2)
-    assert np.all(tr.c0[:, 0] == PMU[0, L.PMU_C0_NOM])
+    assert np.all(tr.c0[:, 0] == PMU[L.PMU_C0_NOM, 0])
 
 
 def test_long_volley_lowers_c0_then_it_recovers():
     n_on = 150  # 1.5 s at 100 APs/s
     tr = volley(n_on, n_total=1000)
-    c0_nom = PMU[0, L.PMU_C0_NOM]
+    c0_nom = PMU[L.PMU_C0_NOM, 0]
     c0 = tr.c0[:, 0]
     # nominal until the decimated block has seen a volley longer than threshold
     first = np.argmax(c0 < c0_nom)
@@ -287,7 +287,7 @@ def test_long_volley_lowers_c0_then_it_recovers():
     assert np.all(np.diff(after) >= 0.0)
     assert after[-1] > 0.9 * c0_nom
     # the other units were not touched
-    assert np.all(tr.c0[:, 1:] == PMU[1:, L.PMU_C0_NOM])
+    assert np.all(tr.c0[:, 1:] == PMU[L.PMU_C0_NOM, 1:])
 
 
 # ---------------------------------------------------------------- external torque and obstacle
@@ -396,3 +396,34 @@ def test_length_derivatives_equal_47c_47d_and_stay_accurate_at_the_ends():
         assert dl1 == pytest.approx(L1 * L2 * math.sin(th) / c1, rel=1e-6)
         assert dl2 == pytest.approx(-L3 * L2 * math.sin(th) / c2, rel=1e-6)
         assert abs(dl1) <= L1 * L2 / (L2 - L1) and abs(dl2) <= L3 * L2 / (L2 - L3)
+
+
+@pytest.mark.parametrize("mix", [(5, 2, 1), (25, 10, 5), (1, 1, 0)])
+def test_vectorised_unit_loop_equals_the_scalar_law_bit_for_bit(mix):
+    """plant_step's unit loop (SIMD for enough units, scalar below) gives, unit
+    by unit, exactly what motor_unit_update called on its own gives."""
+    params = PlantParams.from_dict({f"mix_{m}_{t}": k for m in (1, 2)
+                                    for t, k in zip(("S", "FR", "FF"), mix)})
+    pj, pmu, pm = params.kernel_arrays()
+    rng = np.random.default_rng(11)
+    js, ms, mo, s = fresh_state(1.4, params=params)
+    n_mu = params.n_mu
+    seen = set()
+    for step in range(300):
+        pulses = (rng.random(n_mu) < 0.4).astype(np.uint8)
+        before = ms.copy()
+        l1, l2 = js[L.JS_L1] * 100.0, js[L.JS_L2] * 100.0
+        plant_step(pj, pmu, pm, js, ms, mo, s, pulses, 0.0)
+        for u in range(n_mu):
+            l = l1 if pmu[L.PMU_MUSCLE, u] == 0.0 else l2
+            A, dA = tension_length(l, pm[int(pmu[L.PMU_MUSCLE, u]), L.PM_L0])
+            T, dT, x1, x1dot, region, _ = motor_unit_update(
+                l, A, dA, ms[L.MS_QC, u], before[L.MS_X1, u], before[L.MS_X1DOT, u],
+                pmu[L.PMU_KSEC0, u], pmu[L.PMU_ALPHA_S, u], pmu[L.PMU_A, u], pmu[L.PMU_B, u],
+                P.dt_s, -1.0, 0.0)
+            assert (T, dT, x1, x1dot, region) == (
+                ms[L.MS_TSEC, u], ms[L.MS_DTSEC, u], ms[L.MS_X1, u], ms[L.MS_X1DOT, u],
+                ms[L.MS_REGION, u]), (step, u)
+            seen.add(region)
+    # every branch was exercised: inactive, Hill, fast, stretch, slack
+    assert seen == {L.REGION_INACTIVE, L.REGION_HILL, L.REGION_FAST, L.REGION_STRETCH, L.REGION_SLACK}, seen
