@@ -123,12 +123,12 @@ def numpy_params(params) -> NumpyPlantParams:
     pj, pmu, pm = params.kernel_arrays()
     if pj[L.PJ_DPRIME_FD] != 0.0:
         raise ValueError("numpy_plant: only the analytic D' is implemented (dprime='analytic')")
-    first = pmu[:, L.PMU_MUSCLE] == 0.0
+    first = pmu[L.PMU_MUSCLE] == 0.0
     return NumpyPlantParams(
         pj=pj, pm=pm, first=first,
-        qdecay=pmu[:, L.PMU_QDECAY], c0_nom=pmu[:, L.PMU_C0_NOM],
-        ksec0=pmu[:, L.PMU_KSEC0], a=pmu[:, L.PMU_A], b=pmu[:, L.PMU_B],
-        l0=pmu[:, L.PMU_L0], alpha_s=pmu[:, L.PMU_ALPHA_S],
+        qdecay=pmu[L.PMU_QDECAY], c0_nom=pmu[L.PMU_C0_NOM],
+        ksec0=pmu[L.PMU_KSEC0], a=pmu[L.PMU_A], b=pmu[L.PMU_B],
+        l0=pmu[L.PMU_L0], alpha_s=pmu[L.PMU_ALPHA_S],
         n1=int(first.sum()), n2=int((~first).sum()),
     )
 

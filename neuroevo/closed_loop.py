@@ -132,7 +132,7 @@ def _run_pair(q, n_ep, pj, pmu, pm, theta0, omega0, target, ext, settle,
     k = q // n_ep
     e = q % n_ep
     n_steps = target.shape[1]
-    n_mu = pmu.shape[0]
+    n_mu = pmu.shape[1]
     n_in = inc_a.shape[1]
     n_sens = sens_a.shape[1]
     dt = pj[PJ_DT]
@@ -239,9 +239,9 @@ def _run_pair(q, n_ep, pj, pmu, pm, theta0, omega0, target, ext, settle,
         if x > seg_over:
             seg_over = x
         for u in range(n_mu):
-            c0n = pmu[u, PMU_C0_NOM]
+            c0n = pmu[PMU_C0_NOM, u]
             if c0n > 0.0:
-                desens += 1.0 - ms[u, MS_C0] / c0n
+                desens += 1.0 - ms[MS_C0, u] / c0n
             n_pulses += pulses[u]
         if rate_max > 0.0:
             pn = (sens[S_NOC_PI] + sens[S_NOC_0]) / rate_max
@@ -266,9 +266,9 @@ def _run_pair(q, n_ep, pj, pmu, pm, theta0, omega0, target, ext, settle,
                 tr[step, 8 + mm] = mo[mm, MO_VELOCITY]
                 tr[step, 10 + mm] = mo[mm, MO_FORCE]
             for u in range(n_mu):
-                tr[step, 12 + u] = ms[u, MS_QC]
-                tr[step, 12 + n_mu + u] = ms[u, MS_C0]
-                tr[step, 12 + 2 * n_mu + u] = ms[u, MS_TSEC]
+                tr[step, 12 + u] = ms[MS_QC, u]
+                tr[step, 12 + n_mu + u] = ms[MS_C0, u]
+                tr[step, 12 + 2 * n_mu + u] = ms[MS_TSEC, u]
                 tr[step, 12 + 3 * n_mu + u] = pulses[u]
             for j in range(n_sens):
                 tr[step, base_af + j] = sens[j]
@@ -334,7 +334,7 @@ def run_closed_loop(net, pj, pmu, pm, theta0, omega0, target, ext_torque, settle
     Parameters
     ----------
     net : ``genomes.NetworkArrays`` of ``n_pop`` networks; ``net.n_mu`` must
-        equal the plant's ``pmu.shape[0]``.
+        equal the plant's ``pmu.shape[1]``.
     pj, pmu, pm : plant kernel arrays (``PlantParams.kernel_arrays()``).
     theta0, omega0 : ``(n_ep,)`` start angle [rad] / velocity [rad/s].
     target, ext_torque : ``(n_ep, n_steps)`` target angle [rad] / external torque [N m].
@@ -358,7 +358,7 @@ def run_closed_loop(net, pj, pmu, pm, theta0, omega0, target, ext_torque, settle
     n_ep, n_steps = target.shape
     if theta0.shape != (n_ep,) or omega0.shape != (n_ep,) or ext.shape != target.shape:
         raise ValueError("theta0, omega0 must be (n_ep,) and ext_torque (n_ep, n_steps) like target")
-    n_pop, n_mu, n_in = net.n_pop, pmu.shape[0], net.n_in
+    n_pop, n_mu, n_in = net.n_pop, pmu.shape[1], net.n_in
     if net.n_mu != n_mu:
         raise ValueError(f"network has {net.n_mu} motoneurons but the plant has {n_mu} motor units")
     if net.n_sens != N_SENS:
@@ -375,7 +375,7 @@ def run_closed_loop(net, pj, pmu, pm, theta0, omega0, target, ext_torque, settle
     L = net.ring_len
     n_post = net.n_post
     js = np.zeros((n_pairs, NJS))
-    ms = np.zeros((n_pairs, n_mu, NMS))
+    ms = np.zeros((n_pairs, NMS, n_mu))
     mo = np.zeros((n_pairs, 2, NMO))
     sens = np.zeros((n_pairs, N_SENS))
     pulses = np.zeros((n_pairs, n_mu), dtype=np.uint8)

@@ -231,9 +231,9 @@ def evaluate(genomes, encoding, task, plant_params, seed: int, generation: int, 
     pa = params.kernel_arrays()
     pj, pmu, pm = pa.pj, pa.pmu, pa.pm
     net = encoding.decode(g)
-    if net.n_mu != pmu.shape[0]:
+    if net.n_mu != pmu.shape[1]:
         raise UserError(f"encoding: n_mu = {net.n_mu} motoneurons, but the plant has "
-                        f"{pmu.shape[0]} motor units")
+                        f"{pmu.shape[1]} motor units")
     rows_global = index_offset + np.arange(n_pop)
     noise = _noise(seed, generation, rows_global, ep.n_episodes, ep.n_steps, net.n_in, float(noise_sigma))
     with numba_threads(threads):
@@ -259,7 +259,7 @@ def evaluate(genomes, encoding, task, plant_params, seed: int, generation: int, 
                     if not same:  # pragma: no cover - would be a kernel bug
                         raise RuntimeError(f"traced re-run of row {row} differs from the batch run")
                     rows = tr[r * ep.n_episodes:(r + 1) * ep.n_episodes]
-                    trace[row] = trace_dict(rows, pmu.shape[0], net.n_sens, net.n_in, ep.dt,
+                    trace[row] = trace_dict(rows, pmu.shape[1], net.n_sens, net.n_in, ep.dt,
                                             int(rows_global[row]))
     return Metrics(spikes_per_mu=spk, diverged=div, trace=trace, **scal)
 
