@@ -202,8 +202,9 @@ def _pec_tension(l, l0, K_pec0, alpha):
     """T_PEC (16) [gf] and dT_PEC/dl (49) [gf/cm] for one muscle, ``l (n_pop,)`` [cm]."""
     dlam = (l - l0) / l0
     above = l > l0
-    T = np.where(above, K_pec0 * l0 / alpha * np.expm1(alpha * dlam), 0.0)  # seed (16)
-    dT = np.where(above, K_pec0 * np.exp(alpha * dlam),
+    em = np.expm1(alpha * dlam)
+    T = np.where(above, K_pec0 * l0 / alpha * em, 0.0)  # seed (16)
+    dT = np.where(above, K_pec0 * (1.0 + em),
                   np.where(l == l0, 0.5 * K_pec0, 0.0))  # seed (49)
     return T, dT
 

@@ -95,8 +95,9 @@ def pec_tension(l, l0, K_pec0, alpha):
     """Parallel elastic tension T_PEC (16) [gf] and dT_PEC/dl (49) [gf/cm]."""
     dlam = (l - l0) / l0
     if l > l0:
-        T = K_pec0 * l0 / alpha * math.expm1(alpha * dlam)  # seed (16) = (14)
-        dT = K_pec0 * math.exp(alpha * dlam)  # seed (49): K_PEC0 + K_PEC alpha dlam
+        em = math.expm1(alpha * dlam)  # e^{alpha dlam} - 1, one call for both
+        T = K_pec0 * l0 / alpha * em  # seed (16) = (14)
+        dT = K_pec0 * (1.0 + em)  # seed (49): K_PEC0 + K_PEC alpha dlam
         return T, dT
     if l == l0:
         return 0.0, 0.5 * K_pec0  # seed (49) at l = l0
