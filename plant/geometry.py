@@ -46,7 +46,7 @@ def muscle_lengths(theta, L1, L2, L3, sphi, spsi):
     else:
         # sin(theta) = sin(pi - theta): each numerator is written in the half-angle
         # its denominator uses, so l -> its limit exactly at both ends (no ulp of
-        # pi leaking into a 0/0; docs/model.md "Numerics")
+        # pi leaking into a 0/0; docs/model.md "Interpretations")
         l1 = L2 * math.sin(PI - theta) / sphi  # seed (3c)
         l2 = L2 * math.sin(theta) / spsi  # seed (3d)
     return l1, l2
@@ -70,7 +70,7 @@ def length_derivatives(theta, L1, L2, L3, l1, l2):
 
     (47c)/(47d) are differences of two terms that each grow like 1/phi (or
     1/psi) near the range ends: written literally they lose all accuracy
-    within 1e-5 rad of 0 or pi (docs/model.md "Numerics").  The same
+    within 1e-5 rad of 0 or pi (docs/model.md "Interpretations").  The same
     derivatives, with (3c) = (3d) = the law of cosines substituted, are
     ``dl1/dtheta = L1 L2 sin(theta)/l1`` and ``dl2/dtheta = -L2 L3 sin(theta)/l2``,
     which have no cancellation anywhere (tested equal to (47c)/(47d)).
@@ -102,7 +102,7 @@ def geometry(theta, L1, L2, L3, rho1, rho3):
     in m.
 
     (3a)-(3d) are evaluated in their equivalent triangle form (docs/model.md
-    "Numerics"): one sine and one cosine of theta instead of two tangents, two
+    "Interpretations"): one sine and one cosine of theta instead of two tangents, two
     arctangents and eight sines and cosines.  (3c)/(3d) are the law of sines
     of the triangles (pivot, origin of the muscle, insertion), so with
     ``c = cos theta``

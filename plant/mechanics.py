@@ -74,7 +74,7 @@ def linear_step(omega0, D, Dp, dt):
     without cancellation for small x = sigma dt).  The hyperbolic case takes
     sinh x, cosh x and 2 sinh^2(x/2) from one ``expm1(x)``, the oscillatory
     case sin x, cos x and 2 sin^2(x/2) from sin and cos of x/2 (identities,
-    docs/model.md "Numerics").
+    docs/model.md "Interpretations").
     """
     if Dp > 0.0:
         sigma = math.sqrt(Dp)  # seed (44c)

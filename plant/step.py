@@ -220,7 +220,7 @@ def plant_init(pj, pmu, pm, theta0, omega0, js, ms, mo, sens):
 def plant_step(pj, pmu, pm, js, ms, mo, sens, pulses, ext_torque):
     """Advance one plant step of ``pj[PJ_DT]`` seconds, in place.
 
-    ``js (NJS,)``, ``ms (n_mu, NMS)``, ``mo (2, NMO)``, ``sens (N_SENS,)`` are
+    ``js (NJS,)``, ``ms (NMS, n_mu)``, ``mo (2, NMO)``, ``sens (N_SENS,)`` are
     the state; ``pulses (n_mu,)`` uint8 is p(t) of (11): 1 if the unit's
     motoneuron fired at least once in [t - dt, t] (seed IV.C);
     ``ext_torque`` [N m, counterclockwise].  Allocates nothing.
