@@ -1,10 +1,15 @@
 """The one numba configuration every kernel of the project is compiled with.
 
-``law``: ``njit(cache=True, error_model="numpy")``.  Divisions are guarded by
-the code itself (inactive units, zero lengths), so numba's Python-style
-zero-division checks are dead weight in the inner loop; ``parallel=True``
-builds use numpy's model anyway, so serial and parallel builds see the same
-arithmetic.
+``law``: ``njit(cache=True, error_model="numpy", _nrt=False)``.  Divisions are
+guarded by the code itself (inactive units, zero lengths), so numba's
+Python-style zero-division checks are dead weight in the inner loop;
+``parallel=True`` builds use numpy's model anyway, so serial and parallel
+builds see the same arithmetic.  ``_nrt=False`` compiles without numba's
+reference counting: laws read and write the arrays they are given and never
+allocate, and with it every call of ``plant_step`` paid an atomic
+increment/decrement pair per array argument (16 per step; an atomic on a
+cache line both threads share when ``pj``/``pmu``/``pm`` are shared).  A law
+that tried to allocate an array would fail to compile.
 
 The on-disk cache: numba keys a cached kernel on its own source file only, so
 a kernel whose callee (in another file) changed would load stale machine code.
