@@ -112,6 +112,17 @@ def _renamed(fn, suffix):
     return g
 
 
+def inlined(dispatcher):
+    """A ``law_inline`` build of a ``law``'s Python function, under its own name.
+
+    For a law that one hot loop must inline (so that the loop vectorises)
+    while its other callers, and the tests, call it as a function: inlining
+    every call site would make numba type and LLVM optimise one copy per
+    site, which costs compile time for nothing.
+    """
+    return law_inline(_renamed(dispatcher.py_func, "_inline"))
+
+
 def parallel_and_serial(impl):
     """Compile one ``prange`` kernel twice: ``(parallel=True, parallel=False)``.
 

@@ -9,7 +9,7 @@ them.  Departures from the literal seed are numbered as in
 
 import math
 
-from plant.jit import law, law_inline
+from plant.jit import inlined, law, law_inline
 from plant.vecmath import exp_v
 
 from plant.layout import (
@@ -134,7 +134,7 @@ def desens_second_block(zeta, h, c0_nom):
     return zeta_new, 0.05 * zeta_new * c0_nom  # seed (40b)
 
 
-@law_inline
+@law
 def motor_unit_update(l, A, dA, qc, x1_old, x1dot_old, K0, alpha_s, a, b, dt,
                       force_region, force_cap):
     """One step of a motor unit's CE/damper/SEC at muscle length l = l(t - dt).
@@ -220,3 +220,8 @@ def motor_unit_update(l, A, dA, qc, x1_old, x1dot_old, K0, alpha_s, a, b, dt,
         T = 0.0  # seed (37): u(l - x1)
         dT = 0.0
     return T, dT, x1, x1dot, region, capped
+
+
+#: ``motor_unit_update`` inlined by numba into its caller: the build the step's
+#: unit loop uses, so that loop has no call left and vectorises (plant.jit).
+motor_unit_update_inline = inlined(motor_unit_update)

@@ -36,7 +36,7 @@ from plant.mechanics import (
 )
 from plant.muscle import (
     contractile_force, desens_first_block, desens_second_block,
-    motor_unit_update, pec_tension, tension_length,
+    motor_unit_update, motor_unit_update_inline, pec_tension, tension_length,
 )
 from plant.sensors import afferents
 
@@ -125,7 +125,7 @@ def _update_unit(pmu, ms, u, dt, l1, A1, dA1, l2, A2, dA2):
     l = l1 if first else l2
     A = A1 if first else A2
     dA = dA1 if first else dA2
-    T, dT, x1, x1dot, region, capped = motor_unit_update(
+    T, dT, x1, x1dot, region, capped = motor_unit_update_inline(
         l, A, dA, ms[MS_QC, u], ms[MS_X1, u], ms[MS_X1DOT, u], pmu[PMU_KSEC0, u],
         pmu[PMU_ALPHA_S, u], pmu[PMU_A, u], pmu[PMU_B, u], dt, -1.0, 0.0)  # seed (32)-(37)
     ms[MS_X1, u] = x1
