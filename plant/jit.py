@@ -74,20 +74,27 @@ _configure_cache()
 
 
 def _configure_llvm() -> None:
-    """Let LLVM vectorise loops that need many runtime aliasing checks.
+    """LLVM vectoriser settings for loops over a few dozen motor units.
 
-    The plant step's unit loops read and write a dozen rows of ``ms`` and
-    ``pmu``; LLVM cannot prove the rows disjoint at compile time and by
-    default refuses a loop needing more than 8 pointer comparisons.  Raising
-    the limits changes which loops get a vector version, never the arithmetic
-    (numba enables no fast-math, so vector and scalar code give the same bits;
-    the tests check it).  These are process-wide LLVM options, set before
+    - The plant step's unit loops read and write a dozen rows of ``ms`` and
+      ``pmu``; LLVM cannot prove the rows disjoint at compile time and by
+      default refuses a loop needing more than 8 pointer comparisons: raise
+      both limits on those runtime checks.
+    - Interleave two vector iterations (``-force-vector-interleave=2``): with
+      it LLVM also vectorises a loop's remainder (an epilogue) and runs the
+      two 8-wide halves of the seed's 16 units side by side; the
+      desensitization pass gets SIMD code from 4 units on instead of 40.  Measured 18-23 % faster at 16 and 80 units, closed-loop kernel
+      unchanged.
+
+    These change which loops get vector code, never the arithmetic: numba
+    enables no fast-math, so vector and scalar code give the same bits (the
+    tests check it).  They are process-wide LLVM options, set before
     anything compiles.
     """
     import llvmlite.binding as llvm
     llvm.set_option("", "-runtime-memory-check-threshold=256")
     llvm.set_option("", "-vectorize-memory-check-threshold=512")
-    llvm.set_option("", "-force-vector-interleave=1")
+    llvm.set_option("", "-force-vector-interleave=2")
 
 
 _configure_llvm()
