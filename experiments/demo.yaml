@@ -9,7 +9,7 @@
 #   population 100, 200 generations, 4 episodes of 5 s, the default direct
 #   encoding (6 command, 16 inter, 16 motor neurons; 1184 genes).
 # Takes: about 1 minute on 2 cores with a warm numba cache, replay and plots
-#   included (measured 52 s for `neuroevo demo` on 2026-12-12), plus about 15 s
+#   included (measured 58-65 s for `neuroevo demo` on 2026-12-12), plus about 20 s
 #   of one-off compilation on a cold cache (see `neuroevo bench`); a busy machine
 #   can double it, still inside the two-minute budget.
 # Expect: best weighted cost 0.250 at generation 0 -> 0.0122 at generation 199
