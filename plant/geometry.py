@@ -137,12 +137,14 @@ def geometry(theta, L1, L2, L3, rho1, rho3):
         ct = math.cos(theta)
         l1 = math.sqrt(L1 * L1 + L2 * L2 - 2.0 * L1 * L2 * ct)  # seed (3c), law-of-cosines form
         l2 = math.sqrt(L2 * L2 + L3 * L3 + 2.0 * L2 * L3 * ct)  # seed (3d), law-of-cosines form
-        sphi = L2 * st / l1  # seed (3a) via (3c): sin phi = L2 sin(pi - theta) / l1
-        cphi = (L1 - L2 * ct) / l1  # seed (3a): cos phi of the same triangle
-        spsi = L2 * st / l2  # seed (3b) via (3d): sin psi = L2 sin(theta) / l2
-        cpsi = (L3 + L2 * ct) / l2  # seed (3b): cos psi of the same triangle
-        dl1 = L1 * L2 * st / l1  # seed (47c), equivalent form (length_derivatives)
-        dl2 = -L2 * L3 * st / l2  # seed (47d), equivalent form
+        r1 = 1.0 / l1
+        r2 = 1.0 / l2
+        sphi = L2 * st * r1  # seed (3a) via (3c): sin phi = L2 sin(pi - theta) / l1
+        cphi = (L1 - L2 * ct) * r1  # seed (3a): cos phi of the same triangle
+        spsi = L2 * st * r2  # seed (3b) via (3d): sin psi = L2 sin(theta) / l2
+        cpsi = (L3 + L2 * ct) * r2  # seed (3b): cos psi of the same triangle
+        dl1 = L1 * L2 * st * r1  # seed (47c), equivalent form (length_derivatives)
+        dl2 = -L2 * L3 * st * r2  # seed (47d), equivalent form
     dphi = -0.5 * (1.0 + 2.0 * rho1 / (1.0 + rho1 * rho1 - (1.0 - rho1 * rho1) * ct))  # seed (47a), cos(pi - theta) = -c
     dpsi = 0.5 * (1.0 + 2.0 * rho3 / (1.0 + rho3 * rho3 + (1.0 - rho3 * rho3) * ct))  # seed (47b)
     return sphi, cphi, spsi, cpsi, l1, l2, dl1, dl2, dphi, dpsi, st, ct

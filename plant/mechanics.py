@@ -78,21 +78,23 @@ def linear_step(omega0, D, Dp, dt):
     """
     if Dp > 0.0:
         sigma = math.sqrt(Dp)  # seed (44c)
+        r_sigma = 1.0 / sigma  # the step is one long dependency chain: few divisions
         em = math.expm1(sigma * dt)  # e^x - 1, x = sigma dt: one call gives all three
-        e = em + 1.0
-        sh = em * (em + 2.0) / (2.0 * e)  # sinh x
-        cm = em * em / (2.0 * e)  # cosh x - 1 = 2 sinh^2(x/2)
-        s1 = sh / sigma * omega0 + cm / (sigma * sigma) * D  # seed (45a)
-        s2 = (1.0 + cm) * omega0 + sh / sigma * D  # seed (45a)
+        r_2e = 0.5 / (em + 1.0)
+        sh = em * (em + 2.0) * r_2e  # sinh x
+        cm = em * em * r_2e  # cosh x - 1 = 2 sinh^2(x/2)
+        s1 = sh * r_sigma * omega0 + cm * (r_sigma * r_sigma) * D  # seed (45a)
+        s2 = (1.0 + cm) * omega0 + sh * r_sigma * D  # seed (45a)
     elif Dp < 0.0:
         sigma = math.sqrt(-Dp)  # seed (44c)
         hx = 0.5 * sigma * dt
         sh = math.sin(hx)
         ch = math.cos(hx)
+        r_sigma = 1.0 / sigma
         sn = 2.0 * sh * ch  # sin x
         cm = 2.0 * sh * sh  # 1 - cos x = 2 sin^2(x/2)
-        s1 = sn / sigma * omega0 + cm / (sigma * sigma) * D  # seed (45b)
-        s2 = (1.0 - cm) * omega0 + sn / sigma * D  # seed (45b)
+        s1 = sn * r_sigma * omega0 + cm * (r_sigma * r_sigma) * D  # seed (45b)
+        s2 = (1.0 - cm) * omega0 + sn * r_sigma * D  # seed (45b)
     else:
         s1 = dt * omega0 + 0.5 * dt * dt * D  # seed (45c)
         s2 = omega0 + dt * D  # seed (45c)

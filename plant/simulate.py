@@ -136,9 +136,12 @@ def simulate_batch(params, pulses, theta0, omega0=0.0, ext_torque=None, *,
     pulses = np.asarray(pulses)
     if pulses.ndim != 3 or pulses.shape[2] != params.n_mu:
         raise ValueError(f"pulses: expected shape (n_pop, n_steps, {params.n_mu}), got {pulses.shape}")
-    p8 = np.ascontiguousarray(pulses.astype(np.uint8) if pulses.dtype != np.uint8 else pulses)
-    if p8.size and p8.max() > 1:
-        raise ValueError("pulses: values must be 0 or 1")
+    if pulses.dtype == np.bool_:
+        p8 = np.ascontiguousarray(pulses).view(np.uint8)  # numpy bools are bytes 0/1: no copy
+    else:
+        p8 = np.ascontiguousarray(pulses.astype(np.uint8) if pulses.dtype != np.uint8 else pulses)
+        if p8.size and p8.max() > 1:
+            raise ValueError("pulses: values must be 0 or 1")
     n_pop, n_steps, n_mu = p8.shape
     th0 = _as_pop(theta0, n_pop, "theta0")
     om0 = _as_pop(omega0, n_pop, "omega0")
