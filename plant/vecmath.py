@@ -76,8 +76,9 @@ def exp_v(x):
 
     Method: Cody-Waite range reduction ``x = n ln2 + r``, ``|r| <= ln2/2``
     (``n = round(x / ln2)``, ln2 split into a high part with 21 trailing zero
-    bits and a low part), exp(r) by its Taylor polynomial of degree 13 in
-    Horner form (remainder < 1e-17 on ``|r| <= 0.347``), evaluated as
+    bits and a low part), exp(r) by its Taylor polynomial of degree 13,
+    its tail evaluated by Estrin's scheme for a short dependency chain
+    (remainder < 1e-17 on ``|r| <= 0.347``), evaluated as
     ``1 + (r + r*r*q)`` to keep the low bits, then times ``2**n`` built from
     its exponent bits.  ``2**n`` is applied in two steps, ``2**n1 * 2**n2``
     with ``n1 + n2 = n`` and both halves normal, so results near the top
@@ -92,7 +93,8 @@ def exp_v(x):
     Accuracy (tests/test_vecmath.py, which asserts <= 2 ulp): measured at
     most 1 ulp from ``math.exp`` over 1e6 random points spread over
     [-745, 709.78], dense in [-1, 1] and in the subnormal range; mean
-    0.087 ulp (91% of the results equal to ``math.exp``'s).
+    0.08 ulp (92% of the results equal to ``math.exp``'s).  Latency, one
+    exp_v feeding the next: 17 ns (Horner's form took 28, libm's exp 10).
 
     Only arithmetic, comparisons, selects (the ternaries, which LLVM
     if-converts) and bit casts: no calls, no branches, so the caller's loop
@@ -113,19 +115,23 @@ def exp_v(x):
     xc = -746.0 if xc < -746.0 else xc
     n = (xc * _LOG2_E + _ROUND) - _ROUND           # round(x / ln2), as a float
     r = (xc - n * _LN2_HI) - n * _LN2_LO           # |r| <= ln2/2 (+ a hair)
-    q = 1.0 / 6227020800.0                         # 1/13!
-    q = q * r + 1.0 / 479001600.0
-    q = q * r + 1.0 / 39916800.0
-    q = q * r + 1.0 / 3628800.0
-    q = q * r + 1.0 / 362880.0
-    q = q * r + 1.0 / 40320.0
-    q = q * r + 1.0 / 5040.0
-    q = q * r + 1.0 / 720.0
-    q = q * r + 1.0 / 120.0
-    q = q * r + 1.0 / 24.0
-    q = q * r + 1.0 / 6.0
-    q = q * r + 0.5
-    p = 1.0 + (r + (r * r) * q)                    # exp(r), in [0.70, 1.42]
+    # q(r) = sum_k r^k / (k + 2)!, k = 0..11, by Estrin's scheme: depth 7
+    # multiply-adds instead of Horner's 12 (the unit update has two exps in
+    # one dependency chain, so their latency is the plant step's)
+    r2 = r * r
+    r4 = r2 * r2
+    r8 = r4 * r4
+    a0 = 0.5 + r * (1.0 / 6.0)
+    a1 = 1.0 / 24.0 + r * (1.0 / 120.0)
+    a2 = 1.0 / 720.0 + r * (1.0 / 5040.0)
+    a3 = 1.0 / 40320.0 + r * (1.0 / 362880.0)
+    a4 = 1.0 / 3628800.0 + r * (1.0 / 39916800.0)
+    a5 = 1.0 / 479001600.0 + r * (1.0 / 6227020800.0)
+    b0 = a0 + r2 * a1
+    b1 = a2 + r2 * a3
+    b2 = a4 + r2 * a5
+    q = (b0 + r4 * b1) + r8 * b2
+    p = 1.0 + (r + r2 * q)                         # exp(r), in [0.70, 1.42]
     # n = n1 + n2 with n1, n2 in [-538, 513]: p * 2**n1 is exact and normal,
     # the second product rounds once (to a subnormal, or to inf, if need be)
     n1 = (n * 0.5 + _ROUND) - _ROUND
