@@ -11,7 +11,8 @@ the 13 sensory signals that go with it), so a run is
 ``pop * steps * 16 = 8e6`` MU-steps.
 
 Measured in one run, each the best (minimum time) of ``--repeat`` (default 3)
-timings, because the machine is shared and noisy:
+timings, because the machine is shared and noisy; the timings are interleaved
+(each round times every case once), so slow spells fall on all cases alike:
 
 - ``simulate_batch`` (numba, ``parallel=True`` kernel) on 1 thread and on 2
   threads (``numba.set_num_threads``), with every per-unit array recorded
@@ -102,21 +103,6 @@ def _workload(params: PlantParams, n_pop: int, n_steps: int, rate_hz: float, see
     return pulses, theta0
 
 
-def _best_time(fn, repeat: int):
-    """Minimum wall time and minimum process CPU time [s] of ``repeat`` calls of
-    ``fn``, and the last result.  (CPU time sums all threads of the process.)"""
-    best = float("inf")
-    best_cpu = float("inf")
-    out = None
-    for _ in range(repeat):
-        c0 = time.process_time()
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-        best_cpu = min(best_cpu, time.process_time() - c0)
-    return best, best_cpu, out
-
-
 def _compile_times() -> dict:
     """Cold and warm (numba cache) start-up: import + first tiny simulate_batch [s]."""
     res = {}
@@ -195,24 +181,41 @@ def main(argv=None) -> int:
 
     # warm-up: compile or load the kernel in this process
     simulate_batch(params, pulses[:2, :5], theta0[:2])
+    np_mu_steps = args.pop * n_np * n_mu
     threads_before = numba.get_num_threads()
+    cases = [(rec, nt) for rec in (True, False) for nt in (1, 2)] + ["numpy"]
+    best = {c: float("inf") for c in cases}
+    best_cpu = {c: float("inf") for c in cases}
     trajs = {}
+    out_np = None
+    # Interleaved rounds: every case is timed once per round and its best kept,
+    # so that slow spells of a shared machine fall on all cases alike and the
+    # ratios compare figures measured side by side.
     try:
-        for rec in (True, False):
-            tag = "" if rec else "_norec"
-            for nt in (1, 2):
-                numba.set_num_threads(min(nt, numba.config.NUMBA_NUM_THREADS))
-                t, c, tr = _best_time(
-                    lambda: simulate_batch(params, pulses, theta0, record_units=rec), args.repeat)
-                result[f"numba_{nt}t{tag}_s"] = t
-                result[f"numba_{nt}t{tag}_cpu_s"] = c
-                result[f"mu_steps_per_s_{nt}t{tag}"] = mu_steps / t
-                trajs[(rec, nt)] = tr if rec else tr.theta  # keep memory down
-                print(f"numba simulate_batch, {nt} thread(s), record_units={rec}: {t:.3f} s wall "
-                      f"({c:.3f} s CPU), {mu_steps / t / 1e6:.1f} M MU-steps/s"
-                      + (f" ({mu_steps / c / 1e6:.1f} M per CPU-second)" if nt == 1 else ""))
+        for _ in range(args.repeat):
+            for case in cases:
+                c0 = time.process_time()
+                t0 = time.perf_counter()
+                if case == "numpy":
+                    out_np = simulate_batch_numpy(params, pulses[:, :n_np], theta0, record_units=True)
+                else:
+                    rec, nt = case
+                    numba.set_num_threads(min(nt, numba.config.NUMBA_NUM_THREADS))
+                    tr = simulate_batch(params, pulses, theta0, record_units=rec)
+                    trajs[case] = tr if rec else tr.theta  # keep memory down
+                best[case] = min(best[case], time.perf_counter() - t0)
+                best_cpu[case] = min(best_cpu[case], time.process_time() - c0)
     finally:
         numba.set_num_threads(threads_before)
+    for rec, nt in cases[:4]:
+        tag = "" if rec else "_norec"
+        t, c = best[(rec, nt)], best_cpu[(rec, nt)]
+        result[f"numba_{nt}t{tag}_s"] = t
+        result[f"numba_{nt}t{tag}_cpu_s"] = c
+        result[f"mu_steps_per_s_{nt}t{tag}"] = mu_steps / t
+        print(f"numba simulate_batch, {nt} thread(s), record_units={rec}: {t:.3f} s wall "
+              f"({c:.3f} s CPU), {mu_steps / t / 1e6:.1f} M MU-steps/s"
+              + (f" ({mu_steps / c / 1e6:.1f} M per CPU-second)" if nt == 1 else ""))
     result["threads_available"] = int(numba.config.NUMBA_NUM_THREADS)
     a, b = trajs[(True, 1)], trajs[(True, 2)]
     result["identical_1t_2t"] = bool(
@@ -220,10 +223,7 @@ def main(argv=None) -> int:
         and np.array_equal(a.t_sec, b.t_sec) and np.array_equal(a.sensory, b.sensory)
         and np.array_equal(trajs[(False, 1)], a.theta) and np.array_equal(trajs[(False, 2)], a.theta))
 
-    np_mu_steps = args.pop * n_np * n_mu
-    t_np, c_np, out_np = _best_time(
-        lambda: simulate_batch_numpy(params, pulses[:, :n_np], theta0, record_units=True),
-        args.repeat)
+    t_np, c_np = best["numpy"], best_cpu["numpy"]
     result["numpy_steps"] = n_np
     result["numpy_s"] = t_np
     result["numpy_cpu_s"] = c_np
