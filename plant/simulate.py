@@ -165,13 +165,17 @@ def simulate_batch(params, pulses, theta0, omega0=0.0, ext_torque=None, *,
     sens = np.zeros((n_pop, N_SENS))
     pbuf = np.zeros((n_pop, n_mu), dtype=np.uint8)
     nu = n_steps if record_units else 1
+    unit_array = np.empty if record_units else np.zeros
     out = dict(
         theta=np.empty((n_pop, n_steps)), omega=np.empty((n_pop, n_steps)),
         length=np.empty((n_pop, n_steps, 2)), velocity=np.empty((n_pop, n_steps, 2)),
         force=np.empty((n_pop, n_steps, 2)),
-        c0=np.zeros((n_pop, nu, n_mu)), q_c=np.zeros((n_pop, nu, n_mu)),
-        x1=np.zeros((n_pop, nu, n_mu)), t_sec=np.zeros((n_pop, nu, n_mu)),
-        region=np.zeros((n_pop, nu, n_mu), dtype=np.int8),
+        # the kernel writes every element of the per-unit arrays when it
+        # records them (np.empty: no 264 MB memset at the default size), and
+        # none when it does not (then they are the documented zeros)
+        c0=unit_array((n_pop, nu, n_mu)), q_c=unit_array((n_pop, nu, n_mu)),
+        x1=unit_array((n_pop, nu, n_mu)), t_sec=unit_array((n_pop, nu, n_mu)),
+        region=unit_array((n_pop, nu, n_mu), dtype=np.int8),
         sensory=np.empty((n_pop, n_steps, N_SENS)),
         limit=np.empty((n_pop, n_steps), dtype=np.bool_),
         contact_force=np.empty((n_pop, n_steps)),
