@@ -91,7 +91,7 @@ def _muscle_force(pj, pm, m, l_cm, sum_tsec, sum_dtsec):
 
 
 @law_inline
-def _unit_drive(pmu, ms, u, pulse, decimate, eps):
+def _drive_values(pmu, ms, u, pulse, decimate, eps):
     """Desensitization (39)-(40b) and Q_C (38) of unit ``u`` for this step.
 
     Reads the unit's state, stores nothing.  Returns ``(p, y, zeta, C0, Q_C)``
@@ -108,9 +108,9 @@ def _unit_drive(pmu, ms, u, pulse, decimate, eps):
 
 
 @law_inline
-def _drive_unit(pmu, ms, u, pulses, decimate, eps):
+def _store_drive(pmu, ms, u, pulses, decimate, eps):
     """Store unit ``u``'s desensitization state and Q_C for this step (38)-(40b)."""
-    p, y, zeta, c0, qc = _unit_drive(pmu, ms, u, pulses[u], decimate, eps)
+    p, y, zeta, c0, qc = _drive_values(pmu, ms, u, pulses[u], decimate, eps)
     ms[MS_Y, u] = y
     ms[MS_ZETA, u] = zeta
     ms[MS_C0, u] = c0
@@ -119,7 +119,7 @@ def _drive_unit(pmu, ms, u, pulses, decimate, eps):
 
 
 @law_inline
-def _update_unit(pmu, ms, u, dt, l1, A1, dA1, l2, A2, dA2):
+def _store_unit_update(pmu, ms, u, dt, l1, A1, dA1, l2, A2, dA2):
     """Store unit ``u``'s CE/SEC/damper update (32)-(37) at l(t - dt)."""
     first = pmu[PMU_MUSCLE, u] == 0.0
     l = l1 if first else l2
@@ -150,21 +150,25 @@ def _fd_unit_sums(pmu, ms, pulses, decimate, eps, dt, l1, A1, dA1, l2, A2, dA2,
     sTn2 = 0.0
     for u in range(pmu.shape[1]):
         first = pmu[PMU_MUSCLE, u] == 0.0
-        _, _, _, _, qc = _unit_drive(pmu, ms, u, pulses[u], decimate, eps)
+        _, _, _, _, qc = _drive_values(pmu, ms, u, pulses[u], decimate, eps)
         x1o = ms[MS_X1, u]
         x1do = ms[MS_X1DOT, u]
         K0 = pmu[PMU_KSEC0, u]
         al = pmu[PMU_ALPHA_S, u]
         a = pmu[PMU_A, u]
         b = pmu[PMU_B, u]
+        l, A, dA = (l1, A1, dA1) if first else (l2, A2, dA2)
+        lp, Ap, dAp = (l1p, A1p, dA1p) if first else (l2p, A2p, dA2p)
+        ln, An, dAn = (l1n, A1n, dA1n) if first else (l2n, A2n, dA2n)
+        r = motor_unit_update(l, A, dA, qc, x1o, x1do, K0, al, a, b, dt, -1.0, 0.0)
+        Tp = motor_unit_update(lp, Ap, dAp, qc, x1o, x1do, K0, al, a, b, dt, r[4], r[5])[0]
+        Tn = motor_unit_update(ln, An, dAn, qc, x1o, x1do, K0, al, a, b, dt, r[4], r[5])[0]
         if first:
-            r = motor_unit_update(l1, A1, dA1, qc, x1o, x1do, K0, al, a, b, dt, -1.0, 0.0)
-            sTp1 += motor_unit_update(l1p, A1p, dA1p, qc, x1o, x1do, K0, al, a, b, dt, r[4], r[5])[0]
-            sTn1 += motor_unit_update(l1n, A1n, dA1n, qc, x1o, x1do, K0, al, a, b, dt, r[4], r[5])[0]
+            sTp1 += Tp
+            sTn1 += Tn
         else:
-            r = motor_unit_update(l2, A2, dA2, qc, x1o, x1do, K0, al, a, b, dt, -1.0, 0.0)
-            sTp2 += motor_unit_update(l2p, A2p, dA2p, qc, x1o, x1do, K0, al, a, b, dt, r[4], r[5])[0]
-            sTn2 += motor_unit_update(l2n, A2n, dA2n, qc, x1o, x1do, K0, al, a, b, dt, r[4], r[5])[0]
+            sTp2 += Tp
+            sTn2 += Tn
     return sTp1, sTp2, sTn1, sTn2
 
 
@@ -299,9 +303,9 @@ def plant_step(pj, pmu, pm, js, ms, mo, sens, pulses, ext_torque):
     # call survives inlining, the ms/pmu rows are contiguous, and plant.jit
     # raises LLVM's limit on the runtime aliasing checks such loops need.
     for u in range(n_mu):
-        _drive_unit(pmu, ms, u, pulses, decimate, eps)
+        _store_drive(pmu, ms, u, pulses, decimate, eps)
     for u in range(n_mu):
-        _update_unit(pmu, ms, u, dt, l1, A1, dA1, l2, A2, dA2)
+        _store_unit_update(pmu, ms, u, dt, l1, A1, dA1, l2, A2, dA2)
     # the per-muscle sums, in unit order (a separate loop: a floating-point sum
     # would stop the loop above from vectorising)
     sT1 = 0.0
