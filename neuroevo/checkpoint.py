@@ -94,7 +94,9 @@ _CODE_VERSION: Optional[dict] = None
 def code_version() -> dict:
     """``{"package": version, "sources": {relpath: sha256}, "sha256": combined}``.
 
-    Computed once per process (the code this process runs), then reused.
+    Computed once per process, when this module is imported (with the
+    kernels' modules, before anything compiles), so it names the code this
+    process loaded even if the files are edited while it runs.
 
     The sources are the files that decide results (plant, genomes, the
     closed-loop kernel, tasks, the loop, algorithms, operators, fitness).
@@ -232,3 +234,6 @@ def load_latest(run_dir, warn: Optional[Callable[[str], None]] = None) -> tuple[
             continue
         return meta, arrays, path
     raise UserError(f"{run_dir}: no valid checkpoint ({reasons[0]})")
+
+
+code_version()  # at import: see its docstring

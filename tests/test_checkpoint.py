@@ -81,3 +81,15 @@ def test_code_version_names_sources():
     assert cv["package"]
     assert any(k.startswith("plant/") for k in cv["sources"])
     assert "neuroevo/evolve.py" in cv["sources"]
+
+
+def test_code_version_is_taken_at_import_not_when_first_asked():
+    """A run names the code it loaded: the sources are hashed when the module
+    is imported, not at the first checkpoint (files edited while a run goes
+    on must not relabel it)."""
+    import subprocess
+    import sys
+    out = subprocess.run(
+        [sys.executable, "-c", "import neuroevo.checkpoint as ck; print(ck._CODE_VERSION is not None)"],
+        capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "True"
