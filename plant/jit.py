@@ -83,7 +83,8 @@ def _configure_llvm() -> None:
     - Interleave two vector iterations (``-force-vector-interleave=2``): with
       it LLVM also vectorises a loop's remainder (an epilogue) and runs the
       two 8-wide halves of the seed's 16 units side by side; the
-      desensitization pass gets SIMD code from 4 units on instead of 40.  Measured 18-23 % faster at 16 and 80 units, closed-loop kernel
+      desensitization pass gets SIMD code from 4 units on instead of 40.
+      Measured 18-23 % faster at 16 and 80 units, closed-loop kernel
       unchanged.
 
     These change which loops get vector code, never the arithmetic: numba
