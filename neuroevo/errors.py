@@ -1,5 +1,3 @@
-"""The one user-facing error class of the workbench."""
+"""Moved to :mod:`core.errors` (kept while the layout regroup lands)."""
 
-
-class UserError(Exception):
-    """A user-facing error: one line, exit status 2."""
+from core.errors import UserError  # noqa: F401

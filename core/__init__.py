@@ -1,0 +1,7 @@
+"""The base layer every package of the workbench stands on; it imports none of them.
+
+- :mod:`core.errors`: ``UserError``, the one user-facing error (one line, exit 2).
+- :mod:`core.jit`: the one numba configuration (``law``, ``law_inline``,
+  ``inlined``, ``parallel_and_serial``), the LLVM vectoriser options and the
+  numba cache folder keyed by a hash of the kernel sources.
+"""
