@@ -4,7 +4,7 @@ Population ``--pop`` (default 1000) random genomes of the default direct
 encoding (13 sensory + 6 command input neurons, 16 interneurons, 16
 motoneurons: 51 neurons, 1 ms sub-step, 10 sub-steps per 10 ms plant step),
 ``--episodes`` (4) hold episodes of ``--duration`` (5 s) each, evaluated by
-``neuroevo.evaluate`` on 1 and 2 numba threads.
+``neuroevo.sim.evaluate`` on 1 and 2 numba threads.
 
 Figures:
 
@@ -77,7 +77,7 @@ def _brian2(args) -> dict:
 _STARTUP_CODE = """
 import time; t0 = time.perf_counter()
 import numpy as np, genomes, neuroevo
-from neuroevo.tasks import HoldTask
+from neuroevo.sim.tasks import HoldTask
 from plant import PlantParams
 enc = genomes.make_encoding("direct")
 neuroevo.evaluate(enc.random_genomes(np.random.default_rng(0), 2), enc,
@@ -122,7 +122,7 @@ def main(argv=None) -> int:
 
     import genomes
     import neuroevo
-    from neuroevo.tasks import HoldTask
+    from neuroevo.sim.tasks import HoldTask
     from plant import PlantParams
 
     enc = genomes.make_encoding("direct")

@@ -42,7 +42,7 @@ sys.path[:] = [p for p in sys.path if os.path.abspath(p or os.curdir) != _HERE]
 import numpy as np  # noqa: E402
 
 from neuroevo.backends import EvalSpec, LocalBackend, built_objects  # noqa: E402
-from neuroevo.dask_backend import DaskBackend  # noqa: E402
+from neuroevo.backends.dask_cluster import DaskBackend  # noqa: E402
 
 
 def _time_generation(backend, genes: np.ndarray, repeat: int) -> tuple[float, object]:

@@ -41,7 +41,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from genomes.network import NetworkArrays, build_network_arrays
-from neuroevo.errors import UserError
+from core.errors import UserError
 from plant.layout import N_SENS, SENSOR_NAMES
 
 __all__ = ["DirectEncodingParams", "DirectEncoding", "ENCODINGS", "make_encoding", "encoding_from_dict"]

@@ -1,27 +1,36 @@
 """neuroevo: evolve pulse-coded (spiking) controllers for the seed's single-joint limb.
 
 ``neuroevo.evaluate(genomes, encoding, task, plant_params, seed, generation, ...)``
-scores a population in one fused numba kernel call (see :mod:`neuroevo.evaluate`).
-Importing the package is light: it imports ``plant.jit`` (numba, and the
+scores a population in one fused numba kernel call; it is
+:func:`neuroevo.sim.evaluate.evaluate` (see there for the arguments).
+Importing the package is light: it imports ``core.jit`` (numba, and the
 numba cache folder keyed by the code version, which must be set before any
 ``njit(cache=True)`` decoration) and nothing else; the kernels are neither
 imported nor compiled until ``neuroevo.evaluate`` is first called.
 
-``neuroevo.evaluate`` is the module :mod:`neuroevo.evaluate`, made callable:
-calling it calls :func:`neuroevo.evaluate.evaluate` (a package attribute and a
-submodule of the same name cannot be told apart by Python's import system, so
-the module itself is the function).
+The subpackages follow the flow of a run (``docs/architecture.md``):
+``config`` (experiment schema) -> ``sim`` (tasks, closed-loop kernel,
+evaluation) -> ``evolution`` (algorithms, operators, the generation loop,
+fitness) -> ``backends`` (local, Dask) -> ``runs`` (run folders, checkpoints,
+run log, replay) -> ``view`` (plots, Foxglove), with ``analysis``
+(recruitment metrics), ``study`` and ``export`` beside them and ``cli`` on top.
 """
 
-import plant.jit  # noqa: F401  (first: numba cache keyed by code version, see plant/jit.py)
+import core.jit  # noqa: F401  (first: numba cache keyed by code version, see core/jit.py)
 
 __all__ = ["evaluate", "Metrics"]
 
 
-def __getattr__(name):
-    if name in ("evaluate", "Metrics"):
-        import importlib
+def evaluate(genomes, encoding, task, plant_params, seed, generation, **kwargs):
+    """Score a population: :func:`neuroevo.sim.evaluate.evaluate` (imported on first call)."""
+    from neuroevo.sim.evaluate import evaluate as _evaluate
 
-        mod = importlib.import_module("neuroevo.evaluate")
-        return mod if name == "evaluate" else mod.Metrics
+    return _evaluate(genomes, encoding, task, plant_params, seed, generation, **kwargs)
+
+
+def __getattr__(name):
+    if name == "Metrics":
+        from neuroevo.sim.evaluate import Metrics
+
+        return Metrics
     raise AttributeError(f"module 'neuroevo' has no attribute {name!r}")

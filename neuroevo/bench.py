@@ -55,7 +55,7 @@ def _child(spec: dict) -> None:
     """Run in the subprocess: one short run, timings as JSON on stdout."""
     from neuroevo.config import load_experiment, apply_overrides, resolved_dict, validate_dict
     from neuroevo.config import ExperimentConfig
-    from neuroevo.run import start_run
+    from neuroevo.runs.run import start_run
     ov = dict(spec["overrides"])
     if spec["experiment"]:
         cfg = load_experiment(spec["experiment"], ov)

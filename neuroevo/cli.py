@@ -27,7 +27,7 @@ from typing import Optional, Sequence
 
 import yaml
 
-from neuroevo.errors import UserError
+from core.errors import UserError
 
 __all__ = ["main", "build_parser"]
 
@@ -90,7 +90,7 @@ def _load(path, overrides):
 # subcommands
 # ---------------------------------------------------------------------------
 def cmd_run(args) -> int:
-    from neuroevo.run import start_run
+    from neuroevo.runs.run import start_run
     cfg = _load(args.experiment, _overrides(args))
     res = start_run(cfg, cfg.run_dir, progress=args.progress)
     _summary(res)
@@ -105,7 +105,7 @@ def _summary(res) -> None:
 
 
 def cmd_resume(args) -> int:
-    from neuroevo.run import resume_run
+    from neuroevo.runs.run import resume_run
     implied = "dask" if (args.scheduler or args.workers is not None) else (
         "local" if args.threads is not None else None)
     ov = _overrides(argparse.Namespace(backend=args.backend or implied, threads=args.threads,
@@ -118,7 +118,7 @@ def cmd_resume(args) -> int:
 
 def cmd_replay(args) -> int:
     try:
-        from neuroevo.replay import replay_run
+        from neuroevo.runs.replay import replay_run
     except ImportError as exc:
         raise RuntimeError(f"replay is not available: {exc}") from exc
     run_dir = pathlib.Path(args.run_dir)
@@ -148,7 +148,7 @@ def cmd_validate(args) -> int:
 
 
 def cmd_inspect(args) -> int:
-    from neuroevo.run import inspect_run
+    from neuroevo.runs.run import inspect_run
     info = inspect_run(args.run_dir)
     if args.json:
         print(json.dumps(info, sort_keys=True))
@@ -192,9 +192,9 @@ def _find_demo() -> Optional[pathlib.Path]:
 
 
 def cmd_demo(args) -> int:
-    from neuroevo import checkpoint as ck
+    from neuroevo.runs import checkpoint as ck
     from neuroevo.config import ExperimentConfig, apply_overrides, resolved_dict, validate_dict
-    from neuroevo.run import resume_run, start_run
+    from neuroevo.runs.run import resume_run, start_run
     path = _find_demo()
     ov = {"output": str(args.out)}
     if args.generations is not None:

@@ -1,0 +1,146 @@
+"""The one numba configuration every kernel of the project is compiled with.
+
+``law``: ``njit(cache=True, error_model="numpy", _nrt=False)``.  Divisions are
+guarded by the code itself (inactive units, zero lengths), so numba's
+Python-style zero-division checks are dead weight in the inner loop;
+``parallel=True`` builds use numpy's model anyway, so serial and parallel
+builds see the same arithmetic.  ``_nrt=False`` compiles without numba's
+reference counting: laws read and write the arrays they are given and never
+allocate, and with it every call of ``plant_step`` paid an atomic
+increment/decrement pair per array argument (16 per step; an atomic on a
+cache line both threads share when ``pj``/``pmu``/``pm`` are shared).  A law
+that tried to allocate an array would fail to compile.
+
+The on-disk cache: numba keys a cached kernel on its own source file only, so
+a kernel whose callee (in another file) changed would load stale machine code.
+Importing this module therefore points numba's cache at a folder named by a
+hash of the kernel sources (``source_hash()``), unless the user set
+``NUMBA_CACHE_DIR``.  Import it before
+any ``njit(cache=True)`` decoration (each package's ``__init__`` does).
+"""
+
+import hashlib
+import os
+import shutil
+import types
+from pathlib import Path
+
+import numba
+from numba import njit
+
+_ROOT = Path(__file__).resolve().parent.parent
+#: The packages whose files may hold kernels.  They are read as text for the
+#: cache key, never imported: this module imports none of the project.
+_PACKAGES = ("core", "plant", "genomes", "neuroevo")
+
+
+def source_hash() -> str:
+    """sha256 (hex) of the sources compiled into kernels, in a fixed order.
+
+    Every file of ``core``, ``plant`` and ``genomes`` (their module constants
+    are frozen into the machine code), and the ``neuroevo`` modules that
+    define kernels (those whose text contains ``njit``), subpackages
+    included; editing the CLI or the plots does not invalidate the cache.
+    """
+    h = hashlib.sha256()
+    for pkg in _PACKAGES:
+        for path in sorted((_ROOT / pkg).rglob("*.py")):
+            text = path.read_bytes()
+            if pkg == "neuroevo" and b"njit" not in text:
+                continue
+            h.update(f"{path.relative_to(_ROOT).as_posix()}\0".encode())
+            h.update(text)
+            h.update(b"\0")
+    return h.hexdigest()
+
+
+def _configure_cache() -> None:
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return
+    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "neuroevo" / "numba"
+    here = base / source_hash()[:16]
+    try:
+        here.mkdir(parents=True, exist_ok=True)
+        # keep the few most recent code versions, drop older ones
+        others = sorted((p for p in base.iterdir() if p.is_dir() and p != here),
+                        key=lambda p: p.stat().st_mtime, reverse=True)
+        for old in others[3:]:
+            shutil.rmtree(old, ignore_errors=True)
+        os.utime(here)
+    except OSError:
+        return  # an unwritable home: numba falls back to __pycache__
+    numba.config.CACHE_DIR = str(here)
+
+
+_configure_cache()
+
+
+def _configure_llvm() -> None:
+    """LLVM vectoriser settings for loops over a few dozen motor units.
+
+    - The plant step's unit loops read and write a dozen rows of ``ms`` and
+      ``pmu``; LLVM cannot prove the rows disjoint at compile time and by
+      default refuses a loop needing more than 8 pointer comparisons: raise
+      both limits on those runtime checks.
+    - Interleave two vector iterations (``-force-vector-interleave=2``): with
+      it LLVM also vectorises a loop's remainder (an epilogue) and runs the
+      two 8-wide halves of the seed's 16 units side by side; the
+      desensitization pass gets SIMD code from 4 units on instead of 40.
+      Measured 18-23 % faster at 16 and 80 units, closed-loop kernel
+      unchanged.
+
+    These change which loops get vector code, never the arithmetic: numba
+    enables no fast-math, so vector and scalar code give the same bits (the
+    tests check it).  They are process-wide LLVM options, set before
+    anything compiles.
+    """
+    import llvmlite.binding as llvm
+    llvm.set_option("", "-runtime-memory-check-threshold=256")
+    llvm.set_option("", "-vectorize-memory-check-threshold=512")
+    llvm.set_option("", "-force-vector-interleave=2")
+
+
+_configure_llvm()
+
+law = njit(cache=True, error_model="numpy", _nrt=False)
+
+#: ``law`` inlined into its callers by numba itself (``inline="always"``), for
+#: the few laws called inside a loop that must vectorise: LLVM declines to
+#: inline a function as large as ``plant.muscle.motor_unit_update``, and a
+#: call in a loop body stops the loop vectoriser.
+law_inline = njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+
+
+def _renamed(fn, suffix):
+    """A copy of ``fn`` under another name (numba's cache files are named by it)."""
+    name = fn.__name__ + suffix
+    code = fn.__code__.replace(co_name=name, co_qualname=fn.__qualname__ + suffix)
+    g = types.FunctionType(code, fn.__globals__, name, fn.__defaults__, fn.__closure__)
+    g.__qualname__ = fn.__qualname__ + suffix
+    g.__module__ = fn.__module__
+    g.__doc__ = fn.__doc__
+    return g
+
+
+def inlined(dispatcher):
+    """A ``law_inline`` build of a ``law``'s Python function, under its own name.
+
+    For a law that one hot loop must inline (so that the loop vectorises)
+    while its other callers, and the tests, call it as a function: inlining
+    every call site would make numba type and LLVM optimise one copy per
+    site, which costs compile time for nothing.
+    """
+    return law_inline(_renamed(dispatcher.py_func, "_inline"))
+
+
+def parallel_and_serial(impl):
+    """Compile one ``prange`` kernel twice: ``(parallel=True, parallel=False)``.
+
+    Both builds are cached.  numba's cache index does not key on the
+    ``parallel`` flag, so each build compiles a renamed copy of ``impl`` and
+    gets cache files of its own.  The two agree bit for bit when iterations
+    are independent (the tests check it).
+    """
+    par = njit(parallel=True, cache=True, error_model="numpy")(_renamed(impl, "_parallel"))
+    ser = njit(parallel=False, cache=True, error_model="numpy")(_renamed(impl, "_serial"))
+    return par, ser

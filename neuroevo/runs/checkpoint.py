@@ -1,0 +1,248 @@
+"""Crash-safe checkpoints: one JSON + one ``.npz`` per checkpointed generation.
+
+Layout inside a run folder (every path relative)::
+
+    checkpoints/gen_000012.npz    arrays (np.savez, read with allow_pickle=False)
+    checkpoints/gen_000012.json   everything else, and the npz's sha256
+
+The ``.npz`` is written first, then the ``.json``; each through a temporary
+file in the same folder that is flushed, fsynced and renamed over the final
+name, then the folder is fsynced.  The JSON is the commit record: a checkpoint
+exists once its JSON does, and it is valid only if the npz it names has the
+sha256 the JSON records.  After a write, all but the newest ``keep``
+checkpoints are removed.
+
+JSON keys: ``format`` (= :data:`FORMAT`), ``version`` (= :data:`VERSION`),
+``generation``, ``config_hash`` (``config.config_hash``), ``config`` (the
+resolved config), ``code_version`` (:func:`code_version`), ``npz`` (file name),
+``npz_sha256``, ``state`` (``Evolution.get_state()``'s JSON part: logbook,
+Python random state, CMA-ES scalars, counters).
+
+No pickle anywhere.  A checkpoint that fails to parse or verify is reported
+(one line on stderr) by :func:`load_latest`, which falls back to the previous
+good one.
+"""
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+import pathlib
+import re
+import sys
+from typing import Callable, Optional
+
+import numpy as np
+
+from core.errors import UserError
+
+__all__ = ["FORMAT", "VERSION", "CKPT_DIR", "write_checkpoint", "list_checkpoints",
+           "load_checkpoint", "load_latest", "code_version", "atomic_write_bytes",
+           "CheckpointError"]
+
+FORMAT = "neuroevo-checkpoint"
+VERSION = 1
+CKPT_DIR = "checkpoints"
+_NAME = re.compile(r"^gen_(\d{6,})\.json$")
+
+#: Packages whose sources decide the results of a run (relative to the repo root).
+RESULT_PACKAGES = ("core", "plant", "genomes", "neuroevo")
+
+#: Parts of those packages that cannot change a run's results (views, exports,
+#: the command line, benchmarks, analysis of finished runs, study bookkeeping).
+#: Everything else found under ``RESULT_PACKAGES`` is hashed, so a new module
+#: counts by default.
+RESULT_NEUTRAL = ("neuroevo/view", "neuroevo/export", "neuroevo/analysis", "neuroevo/study",
+                  "neuroevo/cli.py", "neuroevo/bench.py")
+
+
+def result_sources(root: pathlib.Path) -> list[pathlib.Path]:
+    """Every ``.py`` file under :data:`RESULT_PACKAGES` but :data:`RESULT_NEUTRAL`, sorted."""
+    out = []
+    for pkg in RESULT_PACKAGES:
+        for f in sorted((root / pkg).rglob("*.py")):
+            rel = f.relative_to(root).as_posix()
+            if not any(rel == n or rel.startswith(n + "/") for n in RESULT_NEUTRAL):
+                out.append(f)
+    return out
+
+
+class CheckpointError(Exception):
+    """A checkpoint file that cannot be used (reason in the message)."""
+
+
+def atomic_write_bytes(path: pathlib.Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically: temp file in the folder, fsync, rename, fsync folder."""
+    path = pathlib.Path(path)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+    try:
+        view = memoryview(data)
+        while view:
+            n = os.write(fd, view)
+            view = view[n:]
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+    os.replace(tmp, path)
+    _fsync_dir(path.parent)
+
+
+def _fsync_dir(folder: pathlib.Path) -> None:
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:  # pragma: no cover - platforms without directory fds
+        return
+    try:
+        os.fsync(fd)
+    except OSError:  # pragma: no cover
+        pass
+    finally:
+        os.close(fd)
+
+
+_CODE_VERSION: Optional[dict] = None
+
+
+def code_version() -> dict:
+    """``{"package": version, "sources": {relpath: sha256}, "sha256": combined}``.
+
+    Computed once per process, when this module is imported (with the
+    kernels' modules, before anything compiles), so it names the code this
+    process loaded even if the files are edited while it runs.
+
+    The sources are the files that decide results: every module of the
+    packages but the result-neutral ones (:func:`result_sources`), found in
+    the tree, so a module added later is covered without editing a list.
+    """
+    global _CODE_VERSION
+    if _CODE_VERSION is not None:
+        return json.loads(json.dumps(_CODE_VERSION))
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        pkg = version("neuroevo")
+    except PackageNotFoundError:  # pragma: no cover
+        pkg = "0+unknown"
+    root = pathlib.Path(__file__).resolve().parents[2]
+    files = {f.relative_to(root).as_posix(): hashlib.sha256(f.read_bytes()).hexdigest()
+             for f in result_sources(root)}
+    combined = hashlib.sha256(json.dumps([pkg, sorted(files.items())]).encode()).hexdigest()
+    _CODE_VERSION = {"package": pkg, "sources": files, "sha256": combined}
+    return json.loads(json.dumps(_CODE_VERSION))
+
+
+def _name(generation: int) -> str:
+    return f"gen_{generation:06d}"
+
+
+def write_checkpoint(run_dir, generation: int, meta: dict, arrays: dict, keep: int
+                     ) -> pathlib.Path:
+    """Write the checkpoint of ``generation``; ``meta`` must be JSON data. Returns the JSON path."""
+    folder = pathlib.Path(run_dir) / CKPT_DIR
+    folder.mkdir(parents=True, exist_ok=True)
+    buf = io.BytesIO()
+    np.savez(buf, **{k: np.ascontiguousarray(v) for k, v in arrays.items()})
+    data = buf.getvalue()
+    base = _name(generation)
+    atomic_write_bytes(folder / f"{base}.npz", data)
+    doc = dict(meta)
+    doc.update(format=FORMAT, version=VERSION, generation=int(generation),
+               npz=f"{base}.npz", npz_sha256=hashlib.sha256(data).hexdigest())
+    text = json.dumps(doc, sort_keys=True, indent=None, separators=(",", ":"))
+    atomic_write_bytes(folder / f"{base}.json", text.encode())
+    _prune(folder, keep)
+    return folder / f"{base}.json"
+
+
+def _prune(folder: pathlib.Path, keep: int) -> None:
+    cks = list_checkpoints(folder.parent)
+    for gen, path in cks[:-keep] if keep > 0 else []:
+        path.unlink(missing_ok=True)
+        (folder / f"{_name(gen)}.npz").unlink(missing_ok=True)
+    # temp files of a write killed half-way
+    for tmp in folder.glob(".gen_*.tmp*"):
+        try:
+            tmp.unlink()
+        except OSError:  # pragma: no cover
+            pass
+
+
+def list_checkpoints(run_dir) -> list[tuple[int, pathlib.Path]]:
+    """``[(generation, json_path)]`` oldest first."""
+    folder = pathlib.Path(run_dir) / CKPT_DIR
+    if not folder.is_dir():
+        return []
+    out = []
+    for p in folder.iterdir():
+        m = _NAME.match(p.name)
+        if m:
+            out.append((int(m.group(1)), p))
+    return sorted(out)
+
+
+def load_checkpoint(json_path) -> tuple[dict, dict]:
+    """``(meta, arrays)`` of one checkpoint; raises :class:`CheckpointError` naming the problem."""
+    json_path = pathlib.Path(json_path)
+    try:
+        meta = json.loads(json_path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise CheckpointError(f"unreadable JSON ({type(exc).__name__}: {exc})") from None
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+        raise CheckpointError(f"not a neuroevo checkpoint (format is {meta.get('format')!r}"
+                              if isinstance(meta, dict) else "not a neuroevo checkpoint")
+    if meta.get("version") != VERSION:
+        raise CheckpointError(f"checkpoint format version {meta.get('version')!r}, "
+                              f"this code reads version {VERSION}")
+    for key in ("generation", "npz", "npz_sha256", "state", "config", "config_hash",
+                "code_version"):
+        if key not in meta:
+            raise CheckpointError(f"missing key {key!r}")
+    npz_name = str(meta["npz"])
+    if "/" in npz_name or "\\" in npz_name or npz_name.startswith("."):
+        raise CheckpointError(f"npz name {npz_name!r} is not a plain file name")
+    npz_path = json_path.parent / npz_name
+    try:
+        data = npz_path.read_bytes()
+    except OSError as exc:
+        raise CheckpointError(f"cannot read {npz_name} ({exc.strerror})") from None
+    if hashlib.sha256(data).hexdigest() != meta["npz_sha256"]:
+        raise CheckpointError(f"{npz_name} does not match its recorded sha256 (truncated or altered)")
+    try:
+        with np.load(io.BytesIO(data), allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+    except Exception as exc:  # noqa: BLE001 - any failure to parse the archive
+        raise CheckpointError(f"{npz_name} unreadable ({type(exc).__name__})") from None
+    return meta, arrays
+
+
+def load_latest(run_dir, warn: Optional[Callable[[str], None]] = None) -> tuple[dict, dict, pathlib.Path]:
+    """The newest valid checkpoint; a bad newer one is reported through ``warn`` (default stderr).
+
+    Raises :class:`UserError` if the run folder holds no valid checkpoint.
+    """
+    if warn is None:
+        def warn(msg):
+            print(msg, file=sys.stderr, flush=True)
+    cks = list_checkpoints(run_dir)
+    if not cks:
+        raise UserError(f"{run_dir}: no checkpoints found (not a run folder, or the run "
+                        f"was stopped before its first checkpoint)")
+    reasons = []
+    for gen, path in reversed(cks):
+        try:
+            meta, arrays = load_checkpoint(path)
+        except CheckpointError as exc:
+            rel = f"{CKPT_DIR}/{path.name}"
+            reasons.append(f"{rel}: {exc}")
+            warn(f"warning: {run_dir}/{rel} is corrupt ({exc}); trying the previous checkpoint")
+            continue
+        if int(meta["generation"]) != gen:
+            warn(f"warning: {path.name} says generation {meta['generation']}; skipped")
+            reasons.append(f"{path.name}: wrong generation")
+            continue
+        return meta, arrays, path
+    raise UserError(f"{run_dir}: no valid checkpoint ({reasons[0]})")
+
+
+code_version()  # at import: see its docstring

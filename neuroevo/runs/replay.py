@@ -1,0 +1,383 @@
+"""Replay: re-simulate a run's best genome and write ``replay.mcap`` for Foxglove.
+
+``write_replay_mcap(path, traces, geometry, metadata=None) -> {topic: count}``
+writes normalised episode traces (``neuroevo.sim.episode_trace``), one message per
+plant step per channel:
+
+=========================  ===========================  =============================================
+topic                      schema                       content
+=========================  ===========================  =============================================
+``/joint``                 ``neuroevo.Joint``           theta, omega, target [rad, rad/s], in deg
+                                                        too; external torque [N m], range limit
+``/muscle/1``, ``/muscle/2`` ``neuroevo.Muscle``        length [m], velocity [m/s], force [N]
+``/motor_units``           ``neuroevo.MotorUnits``      per unit (arrays in ``names`` order) Q_C,
+                                                        C0, T_SEC [gf], pulse [0/1], ``types``
+``/spikes/motoneurons``    ``neuroevo.Spikes``          spikes per unit in the step, fired indices
+``/spikes/sensory``        ``neuroevo.Spikes``          spikes per sensory neuron in the step
+``/spikes/command``        ``neuroevo.Spikes``          spikes per command neuron in the step
+``/afferents``             ``neuroevo.Afferents``       named afferent drives [Hz]
+``/contact``               ``neuroevo.Contact``         obstacle contact force [N], in_contact
+``/tf``                    ``foxglove.FrameTransform``  world -> limb (rotation about the pivot)
+``/scene``                 ``foxglove.SceneUpdate``     bones, pivot, muscles, obstacle
+=========================  ===========================  =============================================
+
+Every neuroevo message also has ``episode`` (index) and ``t_s`` (episode time,
+end of the step [s]). Log time = episode time in ns (``(k + 1) dt`` for step
+k); episodes follow one another: episode e starts at
+``e * (n_steps * dt + 1 s)``, so with one episode log time is exactly episode
+time. Metadata ``"replay"`` records the run, generation, fitness and genome hash.
+
+``replay_run(run_dir, generation=None, out=None, plots_dir=None) -> ReplayResult``
+does the whole replay of a run folder (see its docstring).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from neuroevo.view import foxglove as fx
+from neuroevo.runs.mcap_json import JsonMcapWriter
+
+REPLAY_FILENAME = "replay.mcap"
+EPISODE_GAP_NS = 1_000_000_000
+
+TOPIC_JOINT = "/joint"
+TOPIC_MUSCLE = ("/muscle/1", "/muscle/2")
+TOPIC_UNITS = "/motor_units"
+TOPIC_MN = "/spikes/motoneurons"
+TOPIC_SENSORY = "/spikes/sensory"
+TOPIC_COMMAND = "/spikes/command"
+TOPIC_AFFERENTS = "/afferents"
+TOPIC_CONTACT = "/contact"
+TOPIC_TF = "/tf"
+TOPIC_SCENE = "/scene"
+STEP_TOPICS = (TOPIC_JOINT, *TOPIC_MUSCLE, TOPIC_UNITS, TOPIC_MN, TOPIC_SENSORY, TOPIC_COMMAND,
+               TOPIC_AFFERENTS, TOPIC_CONTACT, TOPIC_TF, TOPIC_SCENE)
+
+_NUM = {"type": ["number", "null"]}  # null: not finite (a diverged episode)
+_NUMS = {"type": "array", "items": _NUM}
+_STRS = {"type": "array", "items": {"type": "string"}}
+_BASE = {"episode": {"type": "integer", "minimum": 0}, "t_s": {"type": "number"}}
+
+
+def _obj(title: str, desc: str, props: dict) -> dict:
+    allp = {**_BASE, **props}
+    return {"title": title, "description": desc, "type": "object", "properties": allp,
+            "required": list(allp)}
+
+
+JOINT_SCHEMA = _obj("neuroevo.Joint", "Joint state and target at the end of a plant step.", {
+    "theta_rad": _NUM, "omega_rad_per_s": _NUM, "target_rad": _NUM,
+    "theta_deg": _NUM, "target_deg": _NUM, "ext_torque_Nm": _NUM, "limit": {"type": "boolean"}})
+MUSCLE_SCHEMA = _obj("neuroevo.Muscle", "One muscle in a plant step.", {
+    "muscle": {"type": "integer"}, "length_m": _NUM, "velocity_m_per_s": _NUM, "force_N": _NUM})
+UNITS_SCHEMA = _obj("neuroevo.MotorUnits", "Every motor unit in a plant step (arrays in `names` order).", {
+    "names": _STRS, "types": _STRS, "muscle": {"type": "array", "items": {"type": "integer"}},
+    "q_c_gf": _NUMS, "c0_gf": _NUMS, "t_sec_gf": _NUMS,
+    "pulse": {"type": "array", "items": {"type": "integer", "minimum": 0, "maximum": 1}}})
+SPIKES_SCHEMA = _obj("neuroevo.Spikes", "Spikes of a neuron group in a plant step.", {
+    "names": _STRS, "count": {"type": "array", "items": {"type": "integer", "minimum": 0}},
+    "fired": {"type": "array", "items": {"type": "integer", "minimum": 0}}})
+CONTACT_SCHEMA = _obj("neuroevo.Contact", "Obstacle contact in a plant step.", {
+    "force_N": _NUM, "in_contact": {"type": "boolean"}})
+
+
+def afferents_schema(names: Sequence[str]) -> dict:
+    """Schema of ``/afferents``: one number [Hz] per afferent name."""
+    return _obj("neuroevo.Afferents", "Afferent drives [Hz] in a plant step.",
+                {n: _NUM for n in names})
+
+
+def _f(x: float) -> float | None:
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _fl(a: np.ndarray) -> list:
+    return [v if math.isfinite(v) else None for v in np.asarray(a, dtype=np.float64).tolist()]
+
+
+def write_replay_mcap(path: str | os.PathLike, traces: Sequence[Mapping[str, Any]],
+                      geometry: fx.LimbGeometry, metadata: Mapping[str, str] | None = None) -> dict:
+    """Write the replay log of normalised episode traces (module docstring) to
+    ``path``; returns ``{topic: number of messages}``. Non-finite values (a diverged
+    episode) are written as JSON null in neuroevo channels; the drawing uses a
+    finite stand-in."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    counts = {t: 0 for t in STEP_TOPICS}
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as fh:
+        w = JsonMcapWriter(fh, chunk_size=4 << 20)
+        if metadata:
+            w.add_metadata("replay", {str(k): str(v) for k, v in metadata.items()})
+        first = traces[0] if traces else None
+        w.add_channel(TOPIC_JOINT, JOINT_SCHEMA)
+        for t in TOPIC_MUSCLE:
+            w.add_channel(t, MUSCLE_SCHEMA)
+        w.add_channel(TOPIC_UNITS, UNITS_SCHEMA)
+        w.add_channel(TOPIC_MN, SPIKES_SCHEMA)
+        w.add_channel(TOPIC_SENSORY, SPIKES_SCHEMA)
+        w.add_channel(TOPIC_COMMAND, SPIKES_SCHEMA)
+        w.add_channel(TOPIC_AFFERENTS, afferents_schema(first["afferent_names"] if first else []))
+        w.add_channel(TOPIC_CONTACT, CONTACT_SCHEMA)
+        w.add_channel(TOPIC_TF, fx.load_schema(fx.SCHEMA_FRAME_TRANSFORM))
+        w.add_channel(TOPIC_SCENE, fx.load_schema(fx.SCHEMA_SCENE_UPDATE))
+        offset_ns = 0
+        for ep, tr in enumerate(traces):
+            n = len(tr["theta"])
+            dt_ns = int(round(tr["dt_s"] * 1e9))
+            names, types = list(tr["unit_names"]), list(tr["unit_types"])
+            muscle = [int(m) for m in tr["unit_muscle"]]
+            snames = list(tr["sensory_names"])
+            anames = list(tr["afferent_names"])
+            theta, omega, target = (_fl(tr[k]) for k in ("theta", "omega", "target"))
+            length, vel, force = (np.asarray(tr[k], np.float64) for k in ("length", "velocity", "force"))
+            qc, c0, tsec = (np.asarray(tr[k], np.float64) for k in ("q_c", "c0", "t_sec"))
+            pulses = np.asarray(tr["pulses"]).astype(int)
+            mn = np.asarray(tr["mn_spikes"]).astype(int)
+            ss = np.asarray(tr["sensory_spikes"]).astype(int)
+            cs = np.asarray(tr["command_spikes"]).astype(int)
+            cnames = list(tr["command_names"])
+            ext = _fl(tr["ext_torque"])
+            limit = np.asarray(tr["limit"]) > 0
+            aff = np.asarray(tr["afferents"], np.float64)
+            contact = np.asarray(tr["contact"], np.float64)
+            th_draw = np.asarray(tr["theta"], np.float64)
+            for k in range(n):
+                t_ns = offset_ns + (k + 1) * dt_ns
+                base = {"episode": ep, "t_s": (k + 1) * tr["dt_s"]}
+                th, tg = theta[k], target[k]
+                w.write(TOPIC_JOINT, {**base, "theta_rad": th, "omega_rad_per_s": omega[k],
+                                      "target_rad": tg,
+                                      "theta_deg": None if th is None else math.degrees(th),
+                                      "target_deg": None if tg is None else math.degrees(tg),
+                                      "ext_torque_Nm": ext[k], "limit": bool(limit[k])}, t_ns)
+                for m in range(2):
+                    w.write(TOPIC_MUSCLE[m], {**base, "muscle": m + 1, "length_m": _f(length[k, m]),
+                                              "velocity_m_per_s": _f(vel[k, m]),
+                                              "force_N": _f(force[k, m])}, t_ns)
+                w.write(TOPIC_UNITS, {**base, "names": names, "types": types, "muscle": muscle,
+                                      "q_c_gf": _fl(qc[k]), "c0_gf": _fl(c0[k]),
+                                      "t_sec_gf": _fl(tsec[k]),
+                                      "pulse": pulses[k].tolist()}, t_ns)
+                w.write(TOPIC_MN, {**base, "names": names, "count": mn[k].tolist(),
+                                   "fired": np.nonzero(mn[k])[0].tolist()}, t_ns)
+                w.write(TOPIC_SENSORY, {**base, "names": snames, "count": ss[k].tolist(),
+                                        "fired": np.nonzero(ss[k])[0].tolist()}, t_ns)
+                w.write(TOPIC_COMMAND, {**base, "names": cnames, "count": cs[k].tolist(),
+                                        "fired": np.nonzero(cs[k])[0].tolist()}, t_ns)
+                w.write(TOPIC_AFFERENTS, {**base, **dict(zip(anames, _fl(aff[k])))}, t_ns)
+                w.write(TOPIC_CONTACT, {**base, "force_N": _f(contact[k]),
+                                        "in_contact": bool(contact[k] > 0.0)}, t_ns)
+                w.write(TOPIC_TF, fx.limb_transform(th_draw[k], t_ns), t_ns)
+                w.write(TOPIC_SCENE, fx.limb_scene(geometry, th_draw[k], (force[k, 0], force[k, 1]),
+                                                   contact[k], t_ns), t_ns)
+            for t in STEP_TOPICS:
+                counts[t] += n
+            offset_ns += n * dt_ns + EPISODE_GAP_NS
+        w.finish()
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+    return counts
+
+
+# ---------------------------------------------------------------------------
+# Replaying a run folder
+# ---------------------------------------------------------------------------
+@dataclass
+class ReplayResult:
+    """What ``replay_run`` did.
+
+    ``path``: the replay MCAP; ``generation``: the generation whose best was
+    replayed; ``index``: its index in that generation's population (the global
+    individual index its random streams are keyed by); ``fitness``: replayed
+    fitness (float, or list for multi-objective runs), computed by
+    ``neuroevo.evolution.fitness.score_metrics`` from the replayed metrics exactly as the
+    generation loop does; ``logged_fitness``: the run log's; ``matches``: the two
+    are equal bit for bit; ``genes_sha256``; ``n_episodes``, ``n_steps`` (per
+    episode); ``counts``: messages per topic; ``plots``: PNGs written."""
+
+    path: Path
+    generation: int
+    index: int
+    fitness: Any
+    logged_fitness: Any
+    matches: bool
+    genes_sha256: str
+    n_episodes: int
+    n_steps: int
+    counts: dict = field(default_factory=dict)
+    plots: list = field(default_factory=list)
+
+    def summary(self) -> str:
+        """A few lines for the command line."""
+        same = "equal bit for bit" if self.matches else "DIFFERENT (not reproduced)"
+        lines = [f"replay: {self.path}",
+                 f"  generation {self.generation}, individual {self.index}, genes sha256 "
+                 f"{self.genes_sha256[:16]}...",
+                 f"  {self.n_episodes} episodes x {self.n_steps} steps, "
+                 f"{sum(self.counts.values())} messages on {len(self.counts)} topics",
+                 f"  fitness {self.fitness!r} (logged {self.logged_fitness!r}): {same}"]
+        if self.plots:
+            lines.append(f"  plots: {len(self.plots)} PNGs in {Path(self.plots[0]).parent}")
+        return "\n".join(lines)
+
+
+def default_traced_evaluator(spec, genes: np.ndarray, generation: int, index_offset: int):
+    """``(metrics, trace)`` of ``genes`` ``(1, n_genes)`` by ``neuroevo.sim.evaluate`` with
+    the trace of individual 0 requested; the same encoding/task/plant objects as the
+    generation loop's backend (``backends.built_objects``)."""
+    from neuroevo.backends import built_objects
+    from neuroevo.sim.evaluate import evaluate
+
+    encoding, task, plant_params = built_objects(spec)
+    m = evaluate(genes, encoding, task, plant_params, spec.seed, generation,
+                 index_offset=index_offset, trace_individuals=[0])
+    return m, getattr(m, "trace", None)
+
+
+def _individual_trace(trace: Any) -> Any:
+    """The trace of the one traced individual, whatever container holds it."""
+    if isinstance(trace, Mapping) and "theta" not in trace:
+        if 0 in trace:
+            return trace[0]
+        if len(trace) == 1:
+            return next(iter(trace.values()))
+    if isinstance(trace, (list, tuple)):
+        return trace[0]
+    return trace
+
+
+def _select_record(run_dir: Path, records: list[dict], generation: int | None) -> dict:
+    from core.errors import UserError
+
+    if not records:
+        raise UserError(f"{run_dir}: the run log has no finished generation to replay")
+    if generation is not None:
+        for r in records:
+            if r["generation"] == generation:
+                return r
+        raise UserError(f"--generation: {generation} is not in the run log of {run_dir} "
+                        f"(it holds generations {records[0]['generation']}..{records[-1]['generation']})")
+    # the run's best: the hall of fame's best genome of the newest checkpoint, as first logged
+    try:
+        from neuroevo.runs import checkpoint as ck
+        meta, _arrays, _p = ck.load_latest(run_dir, warn=lambda _m: None)
+        sha = meta.get("best_sha256")
+        for r in records:
+            if r["best"].get("genes_sha256") == sha:
+                return r
+    except Exception:  # noqa: BLE001 - no usable checkpoint: fall back to the run log
+        pass
+    scalar = [r for r in records if np.ndim(r["best"].get("score", r["best"]["fitness"])) == 0]
+    if len(scalar) == len(records):
+        return min(records, key=lambda r: (r["best"].get("score", r["best"]["fitness"]), r["generation"]))
+    return records[-1]
+
+
+def _same_bits(a: Any, b: Any) -> bool:
+    a_arr = np.asarray(a, dtype=np.float64)
+    b_arr = np.asarray(b, dtype=np.float64)
+    return a_arr.shape == b_arr.shape and a_arr.tobytes() == b_arr.tobytes()
+
+
+def replay_run(run_dir: str | os.PathLike, generation: int | None = None,
+               out: str | os.PathLike | None = None, plots_dir: str | os.PathLike | None = None,
+               *, traced_evaluator=None) -> ReplayResult:
+    """Re-simulate a run's best genome and write its replay log (and plots).
+
+    ``generation`` None replays the run's best genome (the newest checkpoint's
+    hall-of-fame best, at the generation where the run log first records it as
+    that generation's best; without a checkpoint, the logged best with the lowest
+    cost); an int replays the best of that generation. The genome is evaluated on
+    the episodes of that generation (``task.make_episodes(seed, generation)``, the
+    same as during the run) with the global individual index it had then, so the
+    replayed fitness equals the logged one bit for bit (``ReplayResult.matches``).
+
+    ``out``: the MCAP file (default ``RUN_DIR/replay.mcap``); ``plots_dir``: if
+    given, ``neuroevo.view.plots.make_plots`` of the episodes and the run log.
+    ``traced_evaluator(spec, genes (1, n), generation, index_offset) -> (metrics,
+    trace)`` replaces ``neuroevo.sim.evaluate`` (tests). Bad input (not a run folder,
+    no run log, unknown generation) raises ``UserError``.
+    """
+    from neuroevo.backends import spec_from_config
+    from neuroevo.sim.episode_trace import episode_trace
+    from core.errors import UserError
+    from neuroevo.evolution.fitness import score_metrics
+    from neuroevo.runs.run import load_run_config
+    from neuroevo.runs.runlog import genes_sha256, read_generations, runlog_path
+
+    run_dir = Path(run_dir)
+    cfg = load_run_config(run_dir)
+    log_path = runlog_path(run_dir)
+    if not log_path.is_file():
+        raise UserError(f"{run_dir}: no run log ({log_path.name}) to replay from")
+    try:
+        records = read_generations(log_path)
+    except ValueError as exc:
+        raise UserError(f"{log_path}: unreadable run log ({exc})") from None
+    rec = _select_record(run_dir, records, generation)
+    best = rec["best"]
+    gen = int(rec["generation"])
+    index = int(best.get("index", 0))
+    genes = np.asarray(best["genes"], dtype=np.float64)[None, :]
+    sha = genes_sha256(genes[0])
+    if sha != best["genes_sha256"]:
+        raise UserError(f"{log_path}: generation {gen}: the logged genes do not match their sha256")
+
+    spec = spec_from_config(cfg)
+    evaluate_fn = traced_evaluator or default_traced_evaluator
+    metrics, trace = evaluate_fn(spec, genes, gen, index)
+    if trace is None:
+        raise RuntimeError("the evaluator returned no trace for the replayed individual")
+    scores = score_metrics(metrics, cfg.fitness, 1)
+    replayed = float(scores.score[0]) if cfg.fitness.mode == "weighted" else scores.fit[0].tolist()
+    logged = best["fitness"]
+    matches = _same_bits(replayed, logged)
+
+    from neuroevo.sim.tasks import make_task
+    from plant import PlantParams
+    task = make_task(dict(spec.task))
+    plant_params = PlantParams.from_dict(dict(spec.plant))
+    episodes = task.make_episodes(spec.seed, gen, float(plant_params.dt_s))
+    if episodes.plant_overrides:
+        plant_params = type(plant_params).from_dict({**plant_params.to_dict(),
+                                                     **episodes.plant_overrides})
+    ind = _individual_trace(trace)
+    traces = [episode_trace(ind, e, params=plant_params, dt_s=episodes.dt,
+                            target=None if _has(ind, "target") else episodes.target[e])
+              for e in range(episodes.n_episodes)]
+    out_path = Path(out) if out is not None else run_dir / REPLAY_FILENAME
+    meta = {"run_dir": str(run_dir), "generation": gen, "index": index,
+            "fitness": repr(replayed), "logged_fitness": repr(logged), "matches": matches,
+            "genes_sha256": sha, "seed": spec.seed, "task": task.name,
+            "episodes": episodes.n_episodes, "dt_s": repr(episodes.dt)}
+    try:
+        counts = write_replay_mcap(out_path, traces, fx.LimbGeometry.from_params(plant_params), meta)
+    except OSError as exc:
+        raise UserError(f"{out_path}: cannot write the replay log ({exc.strerror})") from None
+    plots: list = []
+    if plots_dir is not None:
+        from neuroevo.view.plots import make_plots
+        try:
+            plots = make_plots(traces, records, plots_dir)
+        except OSError as exc:
+            raise UserError(f"{plots_dir}: cannot write the plots ({exc.strerror or exc})") from None
+    return ReplayResult(path=out_path, generation=gen, index=index, fitness=replayed,
+                        logged_fitness=logged, matches=matches, genes_sha256=sha,
+                        n_episodes=episodes.n_episodes, n_steps=episodes.n_steps,
+                        counts=counts, plots=plots)
+
+
+def _has(src: Any, key: str) -> bool:
+    if isinstance(src, Mapping):
+        return src.get(key) is not None
+    return getattr(src, key, None) is not None

@@ -1,0 +1,391 @@
+"""The run log: one MCAP file per run with per-generation statistics and best genome.
+
+File: ``RUN_DIR/runlog.mcap`` (``runlog_path(run_dir)``), JSON messages with JSON
+schemas (``neuroevo.runs.mcap_json``), readable by Foxglove and by ``read_generations``.
+
+Contents
+--------
+- metadata ``"config"``: the resolved config flattened to ``{"a.b.c": JSON of the
+  leaf}`` (lists are leaves); metadata ``"runlog"``: ``{"format":
+  "neuroevo.runs.runlog", "version": "1"}``; attachment ``config.resolved.json``: the
+  resolved config as JSON (the authoritative copy, ``read_config``).
+- ``/generation/stats`` (schema ``neuroevo.GenerationStats``), one per generation::
+
+      {"generation": int, "evaluations": int (cumulative evaluations so far),
+       "eval_time_s": float [s], "diversity": float,
+       "terms": {term: {"min": f, "mean": f, "max": f}}, ...extra keys kept}
+
+- ``/generation/best`` (schema ``neuroevo.GenerationBest``), one per generation::
+
+      {"generation": int, "fitness": float or [float] (multi-objective),
+       "metrics": {name: float | [float] | ...}, "genes": [float],
+       "n_genes": int, "genes_sha256": hex sha256 of the genes as little-endian
+       float64 bytes (``genes_sha256(genes)``), ...extra keys kept}
+
+  Log time of both messages = generation x 1 s (so Foxglove's plots have the
+  generation on their time axis). Floats are written with Python's exact repr:
+  a fitness read back equals the one written bit for bit; non-finite floats are
+  written as the strings "NaN", "Infinity", "-Infinity" and read back as floats.
+
+Crash safety
+------------
+Both messages of a generation go into one chunk, which ``write_generation``
+closes, flushes and fsyncs before returning. A file cut anywhere (SIGKILL, or
+read while the run is still writing) still yields every generation whose
+``write_generation`` returned: ``read_json_mcap`` stops at the first incomplete
+record. ``salvage(path)`` rewrites such a file into a valid, finished MCAP.
+
+Resume
+------
+``RunLogWriter(path, config, resume=True, keep_up_to=k)`` reads the existing
+log, keeps the complete generations ``<= k`` (all complete ones if ``k`` is None),
+rewrites the file atomically (temp file, fsync, rename) with them and the
+current config, and goes on appending to it. So resuming from a checkpoint of
+generation k never duplicates or loses a generation, even if the killed run had
+logged generations past its last checkpoint. ``write_generation`` refuses a
+generation that is not after the last one in the file.
+
+Public API
+----------
+``RunLogWriter``, ``read_runlog(path_or_dir) -> RunLog``,
+``read_generations(path_or_dir) -> list[dict]`` (``{"generation", "stats", "best"}``
+each, in order, each generation once), ``read_config(path_or_dir) -> dict | None``,
+``salvage(path) -> int``, ``runlog_path(run_dir)``, ``genes_sha256(genes)``,
+``term_stats({term: values}) -> {term: {"min", "mean", "max"}}``, ``STATS_SCHEMA``,
+``BEST_SCHEMA``, ``TOPIC_STATS``, ``TOPIC_BEST``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import jsonschema
+import numpy as np
+
+from core.errors import UserError
+from neuroevo.runs.mcap_json import (JsonMcapWriter, McapContents, _chmod_default, _fsync_dir,
+                                read_json_mcap,
+                                restore_nonfinite, rewrite_json_mcap, to_jsonable)
+
+RUNLOG_FILENAME = "runlog.mcap"
+CONFIG_ATTACHMENT = "config.resolved.json"
+TOPIC_STATS = "/generation/stats"
+TOPIC_BEST = "/generation/best"
+FORMAT_NAME = "neuroevo.runs.runlog"
+FORMAT_VERSION = "1"
+NS_PER_GENERATION = 1_000_000_000
+
+_NUM = {"anyOf": [{"type": "number"}, {"enum": ["NaN", "Infinity", "-Infinity"]}]}
+
+STATS_SCHEMA: dict = {
+    "title": "neuroevo.GenerationStats",
+    "description": "Statistics of one generation of a neuroevo run.",
+    "type": "object",
+    "properties": {
+        "generation": {"type": "integer", "minimum": 0},
+        "evaluations": {"type": "integer", "minimum": 0,
+                        "description": "evaluations so far in the run (cumulative)"},
+        "eval_time_s": {**_NUM, "description": "wall time of the generation's evaluation [s]"},
+        "diversity": {**_NUM, "description": "population diversity (gene-space spread)"},
+        "terms": {
+            "type": "object",
+            "description": "per fitness term: min, mean, max over the population",
+            "additionalProperties": {
+                "type": "object",
+                "properties": {"min": _NUM, "mean": _NUM, "max": _NUM},
+                "required": ["min", "mean", "max"],
+            },
+        },
+    },
+    "required": ["generation", "evaluations", "eval_time_s", "diversity", "terms"],
+}
+
+BEST_SCHEMA: dict = {
+    "title": "neuroevo.GenerationBest",
+    "description": "Best individual of one generation of a neuroevo run.",
+    "type": "object",
+    "properties": {
+        "generation": {"type": "integer", "minimum": 0},
+        "fitness": {"anyOf": [_NUM, {"type": "array", "items": _NUM}]},
+        "metrics": {"type": "object"},
+        "genes": {"type": "array", "items": {"type": "number"}},
+        "n_genes": {"type": "integer", "minimum": 0},
+        "genes_sha256": {"type": "string", "pattern": "^[0-9a-f]{64}$"},
+    },
+    "required": ["generation", "fitness", "metrics", "genes", "n_genes", "genes_sha256"],
+}
+
+_STATS_VALIDATOR = jsonschema.Draft202012Validator(STATS_SCHEMA)
+_BEST_VALIDATOR = jsonschema.Draft202012Validator(BEST_SCHEMA)
+
+
+def runlog_path(run_dir: str | os.PathLike) -> Path:
+    """The run log of a run folder: ``RUN_DIR/runlog.mcap``."""
+    return Path(run_dir) / RUNLOG_FILENAME
+
+
+def _resolve(path_or_dir: str | os.PathLike) -> Path:
+    p = Path(path_or_dir)
+    return runlog_path(p) if p.is_dir() else p
+
+
+def genes_sha256(genes: Any) -> str:
+    """sha256 (hex) of the genes as a C-contiguous little-endian float64 array."""
+    arr = np.ascontiguousarray(np.asarray(genes, dtype="<f8"))
+    return hashlib.sha256(arr.tobytes()).hexdigest()
+
+
+def term_stats(values: Mapping[str, Any]) -> dict[str, dict[str, float]]:
+    """``{term: {"min", "mean", "max"}}`` of each term's population values
+    (any array shape; NaN propagates)."""
+    out = {}
+    for name, v in values.items():
+        a = np.asarray(v, dtype=np.float64)
+        out[str(name)] = {"min": float(np.min(a)), "mean": float(np.mean(a)),
+                          "max": float(np.max(a))}
+    return out
+
+
+def flatten_config(cfg: Mapping[str, Any], prefix: str = "") -> dict[str, str]:
+    """Flat ``{"a.b": JSON of the leaf}`` map of a nested dict (lists are leaves)."""
+    flat: dict[str, str] = {}
+    for k, v in cfg.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, Mapping) and v:
+            flat.update(flatten_config(v, key + "."))
+        else:
+            flat[key] = json.dumps(to_jsonable(v), allow_nan=False, sort_keys=True)
+    return flat
+
+
+def _normalise_stats(gen: int, stats: Mapping[str, Any]) -> dict:
+    msg = dict(stats)
+    msg["generation"] = int(gen)
+    terms = msg.get("terms", {})
+    norm = {}
+    for name, t in dict(terms).items():
+        if isinstance(t, Mapping):
+            norm[str(name)] = {"min": t["min"], "mean": t["mean"], "max": t["max"]}
+        else:  # raw population values
+            norm.update(term_stats({name: t}))
+    msg["terms"] = norm
+    msg = to_jsonable(msg)
+    errors = sorted(_STATS_VALIDATOR.iter_errors(msg), key=str)
+    if errors:
+        raise ValueError(f"run log stats of generation {gen}: {errors[0].message}")
+    return msg
+
+
+def _normalise_best(gen: int, best: Mapping[str, Any]) -> dict:
+    msg = dict(best)
+    genes = np.asarray(msg["genes"], dtype=np.float64).ravel()
+    msg["generation"] = int(gen)
+    msg["genes"] = genes
+    msg["n_genes"] = int(genes.size)
+    msg["genes_sha256"] = genes_sha256(genes)
+    msg.setdefault("metrics", {})
+    fit = msg["fitness"]
+    if isinstance(fit, (list, tuple, np.ndarray)):
+        fit = np.asarray(fit, dtype=np.float64)
+        msg["fitness"] = fit if fit.ndim else float(fit)
+    if not np.all(np.isfinite(genes)):
+        raise ValueError(f"run log best of generation {gen}: genes are not all finite")
+    msg = to_jsonable(msg)
+    # the genes (checked above) are left out of the schema check: it costs ~40 us per gene
+    errors = sorted(_BEST_VALIDATOR.iter_errors({**msg, "genes": []}), key=str)
+    if errors:
+        raise ValueError(f"run log best of generation {gen}: {errors[0].message}")
+    return msg
+
+
+@dataclass
+class RunLog:
+    """A read run log: ``config`` (resolved config dict or None), ``generations``
+    (list of ``{"generation", "stats", "best"}``, ascending, each once), ``finished``
+    (footer present), ``problem`` (why reading stopped early, or None), ``path``."""
+
+    path: Path
+    config: dict | None
+    generations: list[dict] = field(default_factory=list)
+    finished: bool = False
+    problem: str | None = None
+
+    @property
+    def last_generation(self) -> int | None:
+        return self.generations[-1]["generation"] if self.generations else None
+
+
+def _config_from(contents: McapContents) -> dict | None:
+    for name, _mt, blob in contents.attachments:
+        if name == CONFIG_ATTACHMENT:
+            return json.loads(blob)
+    for name, md in contents.metadata:
+        if name == "config":
+            cfg: dict = {}
+            for key, val in md.items():
+                node = cfg
+                parts = key.split(".")
+                for p in parts[:-1]:
+                    node = node.setdefault(p, {})
+                node[parts[-1]] = json.loads(val)
+            return cfg
+    return None
+
+
+def _generations_from(contents: McapContents) -> list[dict]:
+    """Complete generations (stats and best both present) in ascending order;
+    a generation seen more than once keeps its last (newest) record."""
+    stats: dict[int, dict] = {}
+    best: dict[int, dict] = {}
+    for m in contents.messages:
+        if m.topic == TOPIC_STATS:
+            d = restore_nonfinite(m.data)
+            stats[int(d["generation"])] = d
+        elif m.topic == TOPIC_BEST:
+            d = restore_nonfinite(m.data)
+            best[int(d["generation"])] = d
+    gens = sorted(set(stats) & set(best))
+    return [{"generation": g, "stats": stats[g], "best": best[g]} for g in gens]
+
+
+def read_runlog(path_or_dir: str | os.PathLike) -> RunLog:
+    """Read a run log (a file or a run folder), tolerating truncation.
+    A missing file raises ``FileNotFoundError``; a non-MCAP file ``ValueError``."""
+    path = _resolve(path_or_dir)
+    contents = read_json_mcap(path)
+    return RunLog(path=path, config=_config_from(contents),
+                  generations=_generations_from(contents),
+                  finished=contents.finished, problem=contents.problem)
+
+
+def read_generations(path_or_dir: str | os.PathLike) -> list[dict]:
+    """Every complete generation of the run log, in order, each exactly once:
+    ``[{"generation": g, "stats": {...}, "best": {...}}, ...]``."""
+    return read_runlog(path_or_dir).generations
+
+
+def read_config(path_or_dir: str | os.PathLike) -> dict | None:
+    """The resolved config stored in the run log (attachment, else metadata)."""
+    return read_runlog(path_or_dir).config
+
+
+def salvage(path: str | os.PathLike) -> int:
+    """Rewrite a truncated or unfinished run log into a valid, finished MCAP file
+    holding its complete generations (atomically). Returns their number. A
+    finished, intact file is left untouched."""
+    path = _resolve(path)
+    contents = read_json_mcap(path)
+    gens = _generations_from(contents)
+    if contents.finished and contents.problem is None:
+        return len(gens)
+    keep_g = {g["generation"] for g in gens}
+    rewrite_json_mcap(contents, path, keep=lambda m: _msg_generation(m) in keep_g)
+    return len(gens)
+
+
+def _msg_generation(m) -> int | None:
+    if m.topic in (TOPIC_STATS, TOPIC_BEST):
+        return int(m.data["generation"])
+    return None
+
+
+class RunLogWriter:
+    """Appends one run's generations to its MCAP run log (see module docstring).
+
+    Parameters
+    ----------
+    path : the run log file (``runlog_path(run_dir)``) or a run folder.
+    resolved_config : the resolved experiment config (JSON-able dict).
+    resume : continue an existing log instead of starting a new one.
+    keep_up_to : with ``resume``, the generation of the checkpoint resumed from:
+        generations after it are dropped from the log (they will be recomputed).
+    """
+
+    def __init__(self, path: str | os.PathLike, resolved_config: Mapping[str, Any],
+                 resume: bool = False, keep_up_to: int | None = None) -> None:
+        p = Path(path)
+        self.path = runlog_path(p) if p.is_dir() else p
+        self.config = to_jsonable(dict(resolved_config))
+        self.last_generation: int | None = None
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        old: McapContents | None = None
+        kept: list[dict] = []
+        if resume and self.path.exists():
+            try:
+                old = read_json_mcap(self.path)
+            except ValueError as exc:
+                raise UserError(f"{self.path}: cannot resume the run log: {exc}") from None
+            kept = [g for g in _generations_from(old)
+                    if keep_up_to is None or g["generation"] <= keep_up_to]
+        fd, tmp = tempfile.mkstemp(prefix=self.path.name + ".", suffix=".tmp",
+                                   dir=self.path.parent)
+        _chmod_default(fd)
+        fh = os.fdopen(fd, "wb")
+        try:
+            self._w = JsonMcapWriter(fh, chunk_size=64 << 20)
+            self._start(old, {g["generation"] for g in kept})
+            self._w.flush(fsync=True)
+            os.replace(tmp, self.path)  # the open handle follows the rename
+        except BaseException:
+            fh.close()
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+        self._fh = fh
+        _fsync_dir(self.path.parent)
+        self.last_generation = max((g["generation"] for g in kept), default=None)
+
+    def _start(self, old: McapContents | None, kept: set[int]) -> None:
+        w = self._w
+        w.add_metadata("runlog", {"format": FORMAT_NAME, "version": FORMAT_VERSION})
+        w.add_metadata("config", flatten_config(self.config))
+        w.add_attachment(CONFIG_ATTACHMENT, "application/json",
+                         json.dumps(self.config, indent=2, sort_keys=True,
+                                    allow_nan=False).encode("utf-8"))
+        w.add_channel(TOPIC_STATS, STATS_SCHEMA)
+        w.add_channel(TOPIC_BEST, BEST_SCHEMA)
+        if old is not None:
+            for m in old.messages:
+                if m.topic in (TOPIC_STATS, TOPIC_BEST) and _msg_generation(m) in kept:
+                    w.write_raw(m.topic, m.raw, m.log_time, m.publish_time)
+
+    def write_generation(self, gen: int, stats: Mapping[str, Any], best: Mapping[str, Any]) -> None:
+        """Log generation ``gen``: ``stats`` with keys ``terms`` ({term: {min, mean,
+        max}} or {term: population values}), ``diversity``, ``eval_time_s``,
+        ``evaluations`` (extra keys kept); ``best`` with ``fitness`` (float or
+        sequence), ``metrics`` (dict), ``genes`` (1-D floats), extra keys kept.
+        Returns once both messages are on disk (flushed and fsynced)."""
+        gen = int(gen)
+        if self.last_generation is not None and gen <= self.last_generation:
+            raise ValueError(f"run log {self.path}: generation {gen} is not after "
+                             f"the last logged generation {self.last_generation}")
+        s = _normalise_stats(gen, stats)
+        b = _normalise_best(gen, best)
+        t = gen * NS_PER_GENERATION
+        self._w.write(TOPIC_STATS, s, t)
+        self._w.write(TOPIC_BEST, b, t)
+        self._w.flush(fsync=True)
+        self.last_generation = gen
+
+    def close(self) -> None:
+        """Write the summary and footer and close the file (idempotent)."""
+        if self._fh.closed:
+            return
+        self._w.finish()
+        self._fh.flush()
+        os.fsync(self._fh.fileno())
+        self._fh.close()
+
+    finish = close
+
+    def __enter__(self) -> "RunLogWriter":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -1,0 +1,1 @@
+"""Simulation: tasks and their episodes, the fused closed-loop kernel (network + plant), evaluation, episode traces."""

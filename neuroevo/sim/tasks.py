@@ -1,0 +1,382 @@
+"""Tasks: what a controller is asked to do, as data, and its episodes.
+
+A task is a frozen pydantic model (unknown keys refused) that the experiment
+YAML embeds under ``task:``; the ``name`` key selects the kind (a discriminated
+union, :data:`TaskConfig`).  Angles in the YAML are degrees (keys end in
+``_deg``), times seconds (``_s``), torques N m (``_nm``); everything a task
+generates is SI (rad, rad/s, N m).
+
+Every task turns ``(seed, generation, episode index)`` into its episodes through
+``numpy.random.SeedSequence`` (:func:`episode_rng`), so every individual of a
+generation meets the same episodes, whatever the batch split or thread count.
+With ``resample_each_generation: false`` (the default) the generation is not
+part of the key: the same episodes every generation.
+
+Kinds (theta = 0 is fully flexed, pi hangs straight down; gravity pulls toward
+pi; muscle 1 flexes toward 0, muscle 2 extends toward pi):
+
+- ``hold``: hold ``target_deg`` against gravity from ``theta0_deg``.
+- ``reach``: the target steps between ``targets_deg`` every ``segment_s``.
+- ``track``: a smooth target, ``center_deg`` plus a sum of sinusoids whose
+  phases are drawn per episode.
+- ``perturb``: hold ``target_deg`` while external torque pulses (square, of
+  ``pulse_amplitude_nm`` for ``pulse_duration_s``) push the limb.
+- ``withdraw``: the plant's obstacle is switched on at ``obstacle_deg``; the
+  target lies ``beyond_deg`` past it, so the limb moves toward it; on contact
+  (cutaneous input) the controller should move away.  Scored by the kernel's
+  ``contact`` (time in contact) and ``withdrawal`` (distance from the obstacle
+  after first contact) metrics.
+
+Every kind has ``episodes``, ``duration_s``, ``settle_s`` (the angle-error RMS
+is taken over steps at or after ``settle_s``), ``resample_each_generation`` and
+``encoder_noise_sigma`` (seeded noise on the encoders' rates, 0 by default;
+keyed by seed, generation, global individual index and episode, so it is the
+same whatever the batch split); most have ``*_jitter_deg`` keys: a uniform draw in ``[-jitter, +jitter]`` added
+per episode.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Annotated, Any, Literal, Union
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
+
+from core.errors import UserError
+
+__all__ = [
+    "TASK_STREAM",
+    "Episodes",
+    "HoldTask",
+    "ReachTask",
+    "TrackTask",
+    "PerturbTask",
+    "WithdrawTask",
+    "TaskConfig",
+    "TASKS",
+    "make_task",
+    "episode_rng",
+]
+
+#: Tag word in the task streams' SeedSequence entropy, keeping them apart from
+#: the per-individual streams ``[seed, generation, individual, episode]``.
+TASK_STREAM = 0x7A5C_0001
+
+#: Angles a target or a start may take [deg]: strictly inside the range.
+_ANGLE_MIN_DEG = 1.0
+_ANGLE_MAX_DEG = 179.0
+
+AngleDeg = Annotated[float, Field(ge=_ANGLE_MIN_DEG, le=_ANGLE_MAX_DEG)]
+JitterDeg = Annotated[float, Field(ge=0.0, le=90.0)]
+
+
+def episode_rng(seed: int, generation: int, episode: int) -> np.random.Generator:
+    """The generator of one task episode, keyed ``[seed, generation, TASK_STREAM, episode]``."""
+    ss = np.random.SeedSequence([int(seed), int(generation), TASK_STREAM, int(episode)])
+    return np.random.default_rng(ss)
+
+
+@dataclass(frozen=True)
+class Episodes:
+    """The episodes of one generation, shared by every individual.
+
+    Fields:
+        theta0: ``(n_ep,)`` start angle [rad].
+        omega0: ``(n_ep,)`` start angular velocity [rad/s].
+        target: ``(n_ep, n_steps)`` target angle per plant step [rad].
+        ext_torque: ``(n_ep, n_steps)`` external torque per step [N m, counterclockwise].
+        dt: plant step [s].
+        settle_steps: first step counted in the angle-error RMS.
+        plant_overrides: ``PlantParams`` keys this task overrides (see
+            :meth:`TaskBase.plant_overrides`); empty for most tasks.
+    """
+
+    theta0: np.ndarray
+    omega0: np.ndarray
+    target: np.ndarray
+    ext_torque: np.ndarray
+    dt: float
+    settle_steps: int
+    plant_overrides: dict = field(default_factory=dict)
+
+    @property
+    def n_episodes(self) -> int:
+        return int(self.theta0.shape[0])
+
+    @property
+    def n_steps(self) -> int:
+        return int(self.target.shape[1])
+
+
+class TaskBase(BaseModel):
+    """Options every task has."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    episodes: int = Field(2, ge=1, le=100_000, description="episodes per individual per generation")
+    duration_s: float = Field(5.0, gt=0.0, le=3600.0, description="episode length [s]")
+    settle_s: float = Field(1.0, ge=0.0, description="start of the error-RMS window [s]")
+    resample_each_generation: bool = Field(
+        False, description="fresh episodes every generation (true) or the same ones (false)")
+    encoder_noise_sigma: float = Field(
+        0.0, ge=0.0, le=10.0,
+        description="relative s.d. of the noise on every encoder's rate (0: deterministic "
+                    "encoders); streams keyed by (seed, generation, individual, episode)")
+
+    @model_validator(mode="after")
+    def _settle_inside(self):
+        if self.settle_s >= self.duration_s:
+            raise ValueError(f"settle_s ({self.settle_s}) must be less than duration_s ({self.duration_s})")
+        return self
+
+    # ---- generation ------------------------------------------------------------
+    def n_steps(self, dt: float) -> int:
+        """Plant steps per episode at step ``dt`` [s]."""
+        return max(1, int(round(self.duration_s / dt)))
+
+    def settle_steps(self, dt: float) -> int:
+        """Index of the first step inside the error-RMS window."""
+        return min(int(round(self.settle_s / dt)), self.n_steps(dt) - 1)
+
+    def plant_overrides(self) -> dict[str, Any]:
+        """Overrides of the plant for this task (semantic keys).
+
+        Keys are ``plant.PlantParams`` keys, applied as
+        ``PlantParams.from_dict({**params.to_dict(), **overrides})``; withdraw sets
+        ``obstacle_enabled``, ``obstacle_angle_rad`` and ``obstacle_dir`` (+1: the
+        obstacle occupies theta > angle, -1: theta < angle).
+        """
+        return {}
+
+    def make_episodes(self, seed: int, generation: int, dt: float) -> Episodes:
+        """The episodes of ``generation`` for plant step ``dt`` [s], deterministic in (seed, generation)."""
+        if not (dt > 0.0 and math.isfinite(dt)):
+            raise UserError(f"task: plant step dt must be positive and finite, got {dt!r}")
+        n_ep, n_steps = self.episodes, self.n_steps(dt)
+        g = int(generation) if self.resample_each_generation else 0
+        theta0 = np.empty(n_ep)
+        omega0 = np.zeros(n_ep)
+        target = np.empty((n_ep, n_steps))
+        ext = np.zeros((n_ep, n_steps))
+        t = np.arange(n_steps) * dt
+        for ep in range(n_ep):
+            rng = episode_rng(seed, g, ep)
+            theta0[ep], omega0[ep] = self._episode(rng, t, target[ep], ext[ep])
+        for name, arr in (("theta0", theta0), ("omega0", omega0), ("target", target), ("ext_torque", ext)):
+            if not np.all(np.isfinite(arr)):  # pragma: no cover - validated models cannot produce this
+                raise UserError(f"task {self.name}: generated non-finite {name}")
+        return Episodes(theta0=theta0, omega0=omega0, target=target, ext_torque=ext, dt=float(dt),
+                        settle_steps=self.settle_steps(dt), plant_overrides=self.plant_overrides())
+
+    def _episode(self, rng, t, target_out, ext_out):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+
+def _jit(rng: np.random.Generator, jitter_deg: float) -> float:
+    """A uniform draw in [-jitter, jitter] [rad]; draws even when jitter is 0 (stream layout fixed)."""
+    u = rng.uniform(-1.0, 1.0)
+    return math.radians(jitter_deg) * u
+
+
+def _clip_angle(x: float) -> float:
+    return min(max(x, math.radians(_ANGLE_MIN_DEG)), math.radians(_ANGLE_MAX_DEG))
+
+
+class HoldTask(TaskBase):
+    """Hold ``target_deg`` against gravity from ``theta0_deg`` (both jittered per episode)."""
+
+    name: Literal["hold"] = "hold"
+    target_deg: AngleDeg = 90.0
+    target_jitter_deg: JitterDeg = 0.0
+    theta0_deg: AngleDeg = 90.0
+    theta0_jitter_deg: JitterDeg = 20.0
+
+    def _episode(self, rng, t, target_out, ext_out):
+        tgt = _clip_angle(math.radians(self.target_deg) + _jit(rng, self.target_jitter_deg))
+        th0 = _clip_angle(math.radians(self.theta0_deg) + _jit(rng, self.theta0_jitter_deg))
+        target_out[:] = tgt
+        return th0, 0.0
+
+
+class ReachTask(TaskBase):
+    """Step changes of the target between ``targets_deg`` every ``segment_s``.
+
+    ``order: cycle`` visits the list in order from a per-episode random start;
+    ``order: random`` draws each segment's target uniformly from the others.
+    The limb starts at the first segment's target (plus ``theta0_jitter_deg``),
+    unless ``theta0_deg`` is given.
+    """
+
+    name: Literal["reach"] = "reach"
+    targets_deg: list[AngleDeg] = Field(default_factory=lambda: [60.0, 120.0], min_length=2, max_length=64)
+    segment_s: float = Field(1.5, gt=0.0)
+    order: Literal["cycle", "random"] = "cycle"
+    theta0_deg: AngleDeg | None = None
+    theta0_jitter_deg: JitterDeg = 0.0
+
+    def _episode(self, rng, t, target_out, ext_out):
+        tg = [math.radians(a) for a in self.targets_deg]
+        n = len(tg)
+        k = int(rng.integers(n))
+        th_jit = _jit(rng, self.theta0_jitter_deg)
+        n_seg = int(math.floor(t[-1] / self.segment_s)) + 1 if t.size else 1
+        seq = []
+        for s in range(n_seg):
+            seq.append(k)
+            if self.order == "cycle":
+                k = (k + 1) % n
+            else:
+                k = (k + 1 + int(rng.integers(n - 1))) % n
+        seg_of_step = np.minimum((t / self.segment_s).astype(np.int64), n_seg - 1)
+        target_out[:] = np.asarray([tg[i] for i in seq])[seg_of_step]
+        th0 = math.radians(self.theta0_deg) if self.theta0_deg is not None else tg[seq[0]]
+        return _clip_angle(th0 + th_jit), 0.0
+
+
+class TrackTask(TaskBase):
+    """Follow ``center_deg + sum_i amplitudes_deg[i] sin(2 pi frequencies_hz[i] t + phase_i)``.
+
+    Phases are uniform in [0, 2 pi) per episode and component.  The limb starts
+    at rest on the trajectory's first value.
+    """
+
+    name: Literal["track"] = "track"
+    center_deg: AngleDeg = 90.0
+    amplitudes_deg: list[Annotated[float, Field(ge=0.0, le=89.0)]] = Field(
+        default_factory=lambda: [20.0, 10.0], min_length=1, max_length=16)
+    frequencies_hz: list[Annotated[float, Field(gt=0.0, le=50.0)]] = Field(
+        default_factory=lambda: [0.25, 0.6], min_length=1, max_length=16)
+
+    @model_validator(mode="after")
+    def _inside(self):
+        if len(self.amplitudes_deg) != len(self.frequencies_hz):
+            raise ValueError(
+                f"amplitudes_deg has {len(self.amplitudes_deg)} entries but frequencies_hz has "
+                f"{len(self.frequencies_hz)}: one frequency per amplitude")
+        swing = sum(self.amplitudes_deg)
+        if self.center_deg - swing < _ANGLE_MIN_DEG or self.center_deg + swing > _ANGLE_MAX_DEG:
+            raise ValueError(
+                f"center_deg {self.center_deg} +/- sum(amplitudes_deg) {swing} leaves "
+                f"[{_ANGLE_MIN_DEG}, {_ANGLE_MAX_DEG}] deg")
+        return self
+
+    def _episode(self, rng, t, target_out, ext_out):
+        y = np.full(t.shape, math.radians(self.center_deg))
+        for a, f in zip(self.amplitudes_deg, self.frequencies_hz):
+            ph = rng.uniform(0.0, 2.0 * math.pi)
+            y += math.radians(a) * np.sin(2.0 * math.pi * f * t + ph)
+        target_out[:] = y
+        return float(y[0]), 0.0
+
+
+class PerturbTask(TaskBase):
+    """Hold ``target_deg`` while square torque pulses push the limb.
+
+    Pulses start at ``first_pulse_s`` and follow every ``pulse_interval_s``, each
+    onset shifted by a uniform draw in ``[0, timing_jitter_s]``; each lasts
+    ``pulse_duration_s`` with amplitude ``pulse_amplitude_nm`` times a uniform
+    factor in ``[1 - amplitude_jitter, 1 + amplitude_jitter]``, its sign random
+    (``random_sign``) or counterclockwise (positive, toward pi).  The default
+    0.01 N m is a quarter of the default limb's peak weight torque (0.040 N m)
+    and 6 % of one muscle's peak torque (0.158 N m): a push the controller can
+    resist.
+    """
+
+    name: Literal["perturb"] = "perturb"
+    target_deg: AngleDeg = 90.0
+    theta0_deg: AngleDeg | None = None
+    theta0_jitter_deg: JitterDeg = 0.0
+    pulse_amplitude_nm: float = Field(0.01, ge=0.0, le=1.0e3)
+    amplitude_jitter: float = Field(0.0, ge=0.0, le=1.0)
+    pulse_duration_s: float = Field(0.1, gt=0.0)
+    pulse_interval_s: float = Field(1.0, gt=0.0)
+    first_pulse_s: float = Field(1.0, ge=0.0)
+    timing_jitter_s: float = Field(0.2, ge=0.0)
+    random_sign: bool = True
+
+    def _episode(self, rng, t, target_out, ext_out):
+        tgt = math.radians(self.target_deg)
+        th0 = math.radians(self.theta0_deg) if self.theta0_deg is not None else tgt
+        th0 = _clip_angle(th0 + _jit(rng, self.theta0_jitter_deg))
+        target_out[:] = tgt
+        t_end = t[-1] if t.size else 0.0
+        onset = self.first_pulse_s
+        while onset <= t_end:
+            start = onset + rng.uniform(0.0, self.timing_jitter_s)
+            amp = self.pulse_amplitude_nm * rng.uniform(1.0 - self.amplitude_jitter, 1.0 + self.amplitude_jitter)
+            sign = -1.0 if (self.random_sign and rng.uniform() < 0.5) else 1.0
+            on = (t >= start - 1e-12) & (t < start + self.pulse_duration_s - 1e-12)
+            ext_out[on] += sign * amp
+            onset += self.pulse_interval_s
+        return th0, 0.0
+
+
+class WithdrawTask(TaskBase):
+    """Move toward an obstacle and withdraw on contact.
+
+    The plant's obstacle is on at ``obstacle_deg``, on the far side of the start
+    ``theta0_deg`` (its direction follows from the two); the target lies
+    ``beyond_deg`` past the obstacle.
+    """
+
+    name: Literal["withdraw"] = "withdraw"
+    obstacle_deg: AngleDeg = 110.0
+    theta0_deg: AngleDeg = 70.0
+    theta0_jitter_deg: JitterDeg = 5.0
+    beyond_deg: float = Field(30.0, gt=0.0, le=90.0)
+
+    @model_validator(mode="after")
+    def _sides(self):
+        if abs(self.obstacle_deg - self.theta0_deg) <= self.theta0_jitter_deg:
+            raise ValueError(
+                f"theta0_deg {self.theta0_deg} +/- theta0_jitter_deg {self.theta0_jitter_deg} "
+                f"reaches obstacle_deg {self.obstacle_deg}: the limb must start clear of the obstacle")
+        return self
+
+    @property
+    def obstacle_dir(self) -> int:
+        """+1 when the obstacle occupies theta > obstacle angle (start below it), else -1."""
+        return 1 if self.obstacle_deg > self.theta0_deg else -1
+
+    def plant_overrides(self) -> dict[str, Any]:
+        return {"obstacle_enabled": True, "obstacle_angle_rad": math.radians(self.obstacle_deg),
+                "obstacle_dir": self.obstacle_dir}
+
+    def _episode(self, rng, t, target_out, ext_out):
+        th0 = _clip_angle(math.radians(self.theta0_deg) + _jit(rng, self.theta0_jitter_deg))
+        target_out[:] = _clip_angle(math.radians(self.obstacle_deg + self.obstacle_dir * self.beyond_deg))
+        return th0, 0.0
+
+
+#: The task models by name.
+TASKS: dict[str, type[TaskBase]] = {
+    "hold": HoldTask, "reach": ReachTask, "track": TrackTask, "perturb": PerturbTask, "withdraw": WithdrawTask,
+}
+
+#: Discriminated union of the task models, keyed on ``name`` (for the experiment schema).
+TaskConfig = Annotated[
+    Union[HoldTask, ReachTask, TrackTask, PerturbTask, WithdrawTask], Field(discriminator="name")]
+
+_ADAPTER = TypeAdapter(TaskConfig)
+
+
+def make_task(d: dict | TaskBase, where: str = "task") -> TaskBase:
+    """A validated task model from a dict (YAML section); bad input -> :class:`UserError` naming the key."""
+    if isinstance(d, TaskBase):
+        return d
+    if not isinstance(d, dict):
+        raise UserError(f"{where}: expected a mapping with a 'name' key, got {type(d).__name__}")
+    name = d.get("name")
+    if name not in TASKS:
+        raise UserError(f"{where}.name: unknown task {name!r}; expected one of {', '.join(TASKS)}")
+    try:
+        return _ADAPTER.validate_python(d)
+    except ValidationError as e:
+        err = e.errors()[0]
+        loc = ".".join(str(p) for p in err["loc"] if p != name)
+        key = f"{where}.{loc}" if loc else where
+        msg = err["msg"].removeprefix("Value error, ")
+        got = "" if err["type"] == "value_error" else f" (got {err.get('input')!r})"
+        raise UserError(f"{key}: {msg}{got}") from None

@@ -1,0 +1,1 @@
+"""Views of episodes and runs: matplotlib plots and Foxglove scene messages."""

@@ -1,0 +1,276 @@
+"""Paper plots of a run and of one replayed episode (matplotlib, Agg backend, PNG).
+
+``make_plots(trace, run_log_records, out_dir) -> list[Path]`` writes, into
+``out_dir`` (created if missing):
+
+- ``fitness_terms.png``: per generation, each fitness term's population mean
+  with its min..max band, and the best individual's fitness (from the run log's
+  ``read_generations`` records; skipped if there are none);
+- ``angle.png``: joint angle against the target [deg] over the episode(s);
+- ``muscle_forces.png``: both muscles' forces [N];
+- ``spike_raster.png``: motoneuron spikes, one row per motor unit, sorted by
+  muscle then type (S, FR, FF), coloured by type;
+- ``c0.png``: each unit's C0 (end-plate desensitization) as a fraction of its
+  start value, per muscle, coloured by type;
+- ``recruitment.png``: for each unit, the muscle force at which each of its
+  bursts starts (a first spike after at least ``burst_gap_s`` of silence),
+  units ordered by type: with orderly recruitment (Henneman's size principle)
+  S units start at lower forces than FR, FR lower than FF.
+
+``trace`` is a normalised episode trace (``neuroevo.sim.episode_trace.episode_trace``)
+or anything it accepts (then pass ``params=`` or a ``dt_s`` in the trace), or a
+list of them (one per episode): ``angle.png`` then has a panel per episode (up
+to 6) and the other plots show the first episode.
+Each plot also has its own function (``plot_angle(trace, path)``, ...).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any, Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
+
+from neuroevo.sim.episode_trace import TYPE_NAMES, episode_trace  # noqa: E402
+
+TYPE_COLORS = {"S": "#1f77b4", "FR": "#2ca02c", "FF": "#d62728"}
+DPI = 110
+
+
+def _save(fig, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
+
+def unit_order(trace: dict) -> list[int]:
+    """Unit indices sorted by muscle, then type S, FR, FF, then index."""
+    rank = {t: i for i, t in enumerate(TYPE_NAMES)}
+    return sorted(range(len(trace["unit_types"])),
+                  key=lambda i: (int(trace["unit_muscle"][i]), rank.get(trace["unit_types"][i], 9), i))
+
+
+def plot_fitness_terms(records: Sequence[dict], path: Path) -> Path | None:
+    """Fitness terms per generation (mean line, min..max band) and best fitness."""
+    if not records:
+        return None
+    gens = np.array([r["generation"] for r in records])
+    terms = list(records[0]["stats"].get("terms", {}))
+    n = len(terms) + 1
+    cols = min(n, 3)
+    rows = -(-n // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.0 * rows), squeeze=False)
+    axes = axes.ravel()
+    for ax, term in zip(axes, terms):
+        vals = {k: np.array([r["stats"]["terms"].get(term, {}).get(k, np.nan) for r in records],
+                            dtype=float) for k in ("min", "mean", "max")}
+        ax.fill_between(gens, vals["min"], vals["max"], color="#9ecae1", alpha=0.6, label="min..max")
+        ax.plot(gens, vals["mean"], color="#08519c", lw=1.5, label="mean")
+        ax.set_title(term)
+        ax.set_xlabel("generation")
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+        finite = np.concatenate([v[np.isfinite(v)] for v in vals.values()])
+        if finite.size and finite.min() > 0 and finite.max() / finite.min() > 100:
+            ax.set_yscale("log")
+        ax.legend(fontsize=7)
+    ax = axes[len(terms)]
+    fit = [r["best"]["fitness"] for r in records]
+    fit = np.array([f if np.isscalar(f) else f[0] for f in fit], dtype=float)
+    ax.plot(gens, fit, color="k", lw=1.5, marker="." if len(gens) < 40 else None)
+    ax.set_title("best fitness (cost, lower is better)" if np.ndim(records[0]["best"]["fitness"]) == 0
+                 else "best: first objective")
+    ax.set_xlabel("generation")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    for ax in axes[n:]:
+        ax.axis("off")
+    return _save(fig, path)
+
+
+def plot_angle(trace: dict | Sequence[dict], path: Path, max_episodes: int = 6) -> Path:
+    """Joint angle and target [deg] against episode time [s]; one panel per episode
+    (up to ``max_episodes``) when given a list of episode traces."""
+    traces = [trace] if isinstance(trace, dict) else list(trace)[:max_episodes]
+    fig, axes = plt.subplots(len(traces), 1, figsize=(7, 2.4 * len(traces) + 0.8), squeeze=False,
+                             sharex=True)
+    for e, (tr, ax) in enumerate(zip(traces, axes[:, 0])):
+        t = tr["time_s"]
+        ax.plot(t, np.degrees(tr["theta"]), color="k", lw=1.4, label="angle")
+        if np.isfinite(tr["target"]).any():
+            ax.plot(t, np.degrees(tr["target"]), color="#d62728", lw=1.2, ls="--", label="target")
+        if np.any(tr["contact"] > 0):
+            ax.fill_between(t, 0, 180, where=tr["contact"] > 0, color="orange", alpha=0.2,
+                            label="contact")
+        ax.set_ylim(0, 180)
+        ax.set_ylabel("angle [deg]")
+        ax.legend(loc="best", fontsize=8)
+        if len(traces) > 1:
+            ax.set_title(f"episode {e}", fontsize=9)
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.suptitle("joint angle against target")
+    return _save(fig, path)
+
+
+def plot_forces(trace: dict, path: Path) -> Path:
+    """Muscle 1 (flexor) and muscle 2 (extensor) forces [N] against time [s]."""
+    t = trace["time_s"]
+    fig, ax = plt.subplots(figsize=(7, 3.2))
+    ax.plot(t, trace["force"][:, 0], color="#1f77b4", lw=1.2, label="muscle 1 (flexes to 0)")
+    ax.plot(t, trace["force"][:, 1], color="#ff7f0e", lw=1.2, label="muscle 2 (extends to pi)")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("force [N]")
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title("muscle forces")
+    return _save(fig, path)
+
+
+def plot_raster(trace: dict, path: Path) -> Path:
+    """Motoneuron spike raster, rows sorted by muscle and type, coloured by type."""
+    order = unit_order(trace)
+    t = trace["time_s"]
+    spikes = trace["mn_spikes"]
+    fig, ax = plt.subplots(figsize=(7, 0.25 * len(order) + 1.4))
+    for row, i in enumerate(order):
+        k = np.nonzero(spikes[:, i] > 0)[0]
+        ax.vlines(t[k], row + 0.1, row + 0.9, color=TYPE_COLORS.get(trace["unit_types"][i], "k"), lw=0.8)
+    ax.set_yticks(np.arange(len(order)) + 0.5)
+    ax.set_yticklabels([trace["unit_names"][i] for i in order], fontsize=7)
+    ax.set_ylim(0, len(order))
+    ax.invert_yaxis()
+    ax.set_xlim(0, t[-1] if len(t) else 1)
+    ax.set_xlabel("time [s]")
+    ax.set_title("motoneuron spikes (S blue, FR green, FF red)")
+    m = np.asarray(trace["unit_muscle"])[order]
+    for row in np.nonzero(np.diff(m))[0]:
+        ax.axhline(row + 1, color="grey", lw=0.8)
+    return _save(fig, path)
+
+
+def plot_c0(trace: dict, path: Path) -> Path:
+    """Each unit's C0 relative to its value at the first step, per muscle."""
+    t = trace["time_s"]
+    c0 = trace["c0"]
+    start = np.where(c0[0] > 0, c0[0], 1.0)
+    rel = c0 / start
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.2), sharey=True)
+    for mi, ax in zip((1, 2), axes):
+        seen = set()
+        for i in unit_order(trace):
+            if int(trace["unit_muscle"][i]) != mi:
+                continue
+            ty = trace["unit_types"][i]
+            ax.plot(t, rel[:, i], color=TYPE_COLORS.get(ty, "k"), lw=1.0,
+                    label=ty if ty not in seen else None)
+            seen.add(ty)
+        ax.set_title(f"muscle {mi}: C0 / C0(start)")
+        ax.set_xlabel("time [s]")
+        ax.legend(fontsize=8)
+    axes[0].set_ylabel("relative C0 (desensitization)")
+    lo = np.nanmin(rel) if np.isfinite(rel).any() else 0.0
+    axes[0].set_ylim(min(0.0, lo) if lo < 0.5 else 0.5 * lo, 1.05)
+    return _save(fig, path)
+
+
+def recruitment_forces(trace: dict, burst_gap_s: float = 0.05) -> list[np.ndarray]:
+    """Per unit: the force of its muscle [N] at the first spike of each burst
+    (a spike after at least ``burst_gap_s`` of silence, or the unit's first)."""
+    dt = trace["dt_s"]
+    gap = max(1, int(round(burst_gap_s / dt)))
+    out = []
+    for i in range(trace["mn_spikes"].shape[1]):
+        k = np.nonzero(trace["mn_spikes"][:, i] > 0)[0]
+        starts = k[np.concatenate(([True], np.diff(k) > gap))] if k.size else k
+        # the force just before the burst's first spike (what the other units made)
+        prev = np.maximum(starts - 1, 0)
+        out.append(trace["force"][prev, int(trace["unit_muscle"][i]) - 1])
+    return out
+
+
+def firing_vs_force(trace: dict, muscle: int, n_bins: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """``(bin centres [N] (n_bins,), firing probability per step (n_bins, n_mu))``: for
+    the steps whose force of ``muscle`` (1 or 2) falls in each of ``n_bins`` equal
+    force bins, the fraction in which each unit spiked (NaN for an empty bin)."""
+    f = trace["force"][:, muscle - 1]
+    ok = np.isfinite(f)
+    lo, hi = (float(f[ok].min()), float(f[ok].max())) if ok.any() else (0.0, 1.0)
+    hi = hi if hi > lo else lo + 1.0
+    edges = np.linspace(lo, hi, n_bins + 1)
+    idx = np.clip(np.digitize(f, edges) - 1, 0, n_bins - 1)
+    fired = trace["mn_spikes"] > 0
+    prob = np.full((n_bins, fired.shape[1]), np.nan)
+    for b in range(n_bins):
+        sel = ok & (idx == b)
+        if sel.any():
+            prob[b] = fired[sel].mean(axis=0)
+    return 0.5 * (edges[:-1] + edges[1:]), prob
+
+
+def plot_recruitment(trace: dict, path: Path, burst_gap_s: float = 0.05) -> Path:
+    """Top: force at burst onset per unit, units ordered by muscle and type. Bottom:
+    each unit's firing probability per step against its muscle's force (size
+    principle: S units fire from low forces on, FF units only at high forces)."""
+    order = unit_order(trace)
+    forces = recruitment_forces(trace, burst_gap_s)
+    fig = plt.figure(figsize=(8.5, 6.4))
+    ax = fig.add_subplot(2, 1, 1)
+    for mi in (1, 2):
+        axm = fig.add_subplot(2, 2, 2 + mi)
+        centres, prob = firing_vs_force(trace, mi)
+        seen = set()
+        for i in order:
+            if int(trace["unit_muscle"][i]) != mi:
+                continue
+            ty = trace["unit_types"][i]
+            axm.plot(centres, prob[:, i], color=TYPE_COLORS.get(ty, "k"), marker=".", lw=1.0,
+                     label=ty if ty not in seen else None)
+            seen.add(ty)
+        axm.set_title(f"muscle {mi}: which units fire as force rises", fontsize=10)
+        axm.set_xlabel(f"muscle {mi} force [N]")
+        axm.set_ylabel("P(spike) per step")
+        axm.set_ylim(-0.03, 1.03)
+        axm.legend(fontsize=7)
+    for x, i in enumerate(order):
+        f = forces[i]
+        col = TYPE_COLORS.get(trace["unit_types"][i], "k")
+        if f.size:
+            jitter = (np.arange(f.size) % 7 - 3) * 0.04
+            ax.scatter(x + jitter, f, s=8, color=col, alpha=0.6)
+            ax.hlines(np.median(f), x - 0.35, x + 0.35, color=col, lw=2)
+    ax.set_xticks(np.arange(len(order)))
+    ax.set_xticklabels([trace["unit_names"][i] for i in order], rotation=60, fontsize=7)
+    m = np.asarray(trace["unit_muscle"])[order]
+    for x in np.nonzero(np.diff(m))[0]:
+        ax.axvline(x + 0.5, color="grey", lw=0.8)
+    ax.set_ylabel("force at burst onset [N]")
+    ax.set_title("recruitment: force when each unit starts a burst (bar: median)")
+    return _save(fig, path)
+
+
+def make_plots(trace: Any, run_log_records: Sequence[dict] | None, out_dir: str | os.PathLike,
+               *, params: Any = None, burst_gap_s: float = 0.05) -> list[Path]:
+    """Write every plot (module docstring) into ``out_dir``; returns the files written.
+    ``trace`` may be None (only the fitness plot), ``run_log_records`` None or empty
+    (no fitness plot)."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    p = plot_fitness_terms(list(run_log_records or []), out / "fitness_terms.png")
+    if p is not None:
+        written.append(p)
+    if trace is not None:
+        episodes = list(trace) if isinstance(trace, (list, tuple)) else [trace]
+        episodes = [t if isinstance(t, dict) and "unit_types" in t and "time_s" in t
+                    else episode_trace(t, params=params) for t in episodes]
+        tr = episodes[0]
+        written.append(plot_angle(episodes, out / "angle.png"))
+        written.append(plot_forces(tr, out / "muscle_forces.png"))
+        written.append(plot_raster(tr, out / "spike_raster.png"))
+        written.append(plot_c0(tr, out / "c0.png"))
+        written.append(plot_recruitment(tr, out / "recruitment.png", burst_gap_s))
+    return written
