@@ -190,6 +190,23 @@ def test_rho_null_975_of_the_5_2_1_mix_is_exact():
     assert method == "exact" and vals.size == 40320
 
 
+@pytest.mark.parametrize("sizes, q", [
+    # 2 units: rho is -1 or 1, each with probability 1/2 -> q = 1
+    ([1.0, 2.0], 1.0),
+    # sizes 1, 1, 2 (ranks 1.5, 1.5, 3): rho = sqrt(3)/2 when the big unit ranks 3rd,
+    # 0 when 2nd, -sqrt(3)/2 when 1st, 2/6 each -> P(rho <= 0) = 4/6 < 0.975 -> q = sqrt(3)/2
+    ([1.0, 1.0, 2.0], math.sqrt(0.75)),
+    # 5 distinct sizes: rho = 1 - D/20; P(rho = 1) = 1/120, P(rho = 0.9) = 4/120 (adjacent
+    # swaps) -> P(rho <= 0.8) = 115/120 < 0.975 <= P(rho <= 0.9) = 119/120 -> q = 0.9
+    ([1.0, 2.0, 3.0, 4.0, 5.0], 0.9),
+])
+def test_rho_null_975_of_small_mixes_by_hand(sizes, q):
+    n = len(sizes)
+    tr = make_trace(np.zeros((5, n)), types=["S"] * n, muscle=[1] * n)
+    m = metrics(tr, c0_nominal=np.array(sizes))["muscle1"]
+    assert m["rho_null_975"] == pytest.approx(q, abs=1e-9)
+
+
 def test_rho_p_is_the_share_of_the_null_at_or_above_rho():
     m = metrics(ramp_trace([10, 15, 20, 25, 30, 35, 40, 45]))["muscle1"]
     ref = _independent_null(C0_NOM[:8])
@@ -347,6 +364,11 @@ def test_substitution_tolerance_and_steady_firing():
     assert m["n_bursts"][3] == 1
     assert metrics(make_trace(p), substitution_s=0.02)["muscle1"]["substitutions"] == 0
     assert metrics(make_trace(p), substitution_s=0.07)["muscle1"]["substitutions"] == 2
+    # a unit pausing for 5 steps (off at 10, on again at 15) is not its own substitute
+    p = np.zeros((40, 16), np.uint8)
+    p[0:10, 0] = p[15:25, 0] = 1
+    m = metrics(make_trace(p))["muscle1"]
+    assert m["n_bursts"][0] == 2 and m["substitutions"] == 0
 
 
 # ------------------------------------------------------------------ steadiness
