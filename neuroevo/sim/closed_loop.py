@@ -34,12 +34,27 @@ compared with ``target[k]``):
   of the distance from the obstacle on its free side (negative while pressed
   into it); 0 when the limb never touches it.
 - ``limit`` [-]: fraction of steps where the plant's hard range limit acted.
+- ``force_cv`` [-]: steadiness, the force variability of the two muscles over
+  the post-settle window (steps ``k >= settle``, the window of ``error_rms``):
+  ``(sd_1 + sd_2) / (mean_1 + mean_2)``, with ``mean_m`` and ``sd_m`` the mean
+  and the population s.d. (``ddof = 0``) of muscle ``m``'s force ``F_m`` [N]
+  (seed (41), passive tension included; the trace's ``force`` column) over the
+  window.  That is the mean-weighted average of the two muscles' CVs
+  ``sd_m / mean_m``: the muscle carrying the load dominates, and an idle
+  muscle's small s.d. over a small mean cannot blow the figure up.  Senn,
+  Wyler, Clamann et al. (1997, Biol Cybern 76:11-22) measure a motor pool's
+  precision as the force error relative to the force produced; the force s.d.
+  over its mean is that relative error for a hold.  0 when the window is empty
+  or both means are 0 (then every force in it is 0).  Accumulated with
+  Welford's update per muscle in step order (``n += 1; d = F - mu;
+  mu += d / n; M2 += d * (F - mu)``, ``sd = sqrt(M2 / n)``): one pass, exact
+  0 for a constant force, and a fixed summation order (bit-reproducible).
 - ``diverged`` (bool): theta or omega not finite, ``|omega| >`` :data:`OMEGA_MAX`,
   theta outside ``[0, pi]`` by more than :data:`RANGE_TOL` (beyond the plant's
   hard limit), a non-finite afferent drive, or a non-finite membrane potential
   or synaptic current.  The pair stops
   integrating and gets the worst score: error_rms = overshoot = pi,
-  desens = pain = effort = limit = 1, contact = the episode length,
+  desens = pain = effort = limit = force_cv = 1, contact = the episode length,
   withdrawal = -pi (spike counts up to the divergence are kept).  No NaN ever
   reaches the outputs.
 
@@ -78,9 +93,10 @@ RANGE_TOL = 1.0e-9
 OVERSHOOT_JUMP_RAD = 0.05
 
 #: Scalar metrics (each ``(n_pop, n_episodes)`` float64), in the order of the kernel's ``scal`` columns.
-METRIC_NAMES = ("error_rms", "overshoot", "desens", "pain", "effort", "contact", "withdrawal", "limit")
-M_ERR, M_OVER, M_DESENS, M_PAIN, M_EFFORT, M_CONTACT, M_WITHDRAW, M_LIMIT = range(8)
-N_METRICS = 8
+METRIC_NAMES = ("error_rms", "overshoot", "desens", "pain", "effort", "contact", "withdrawal", "limit",
+                "force_cv")
+M_ERR, M_OVER, M_DESENS, M_PAIN, M_EFFORT, M_CONTACT, M_WITHDRAW, M_LIMIT, M_FORCE_CV = range(9)
+N_METRICS = 9
 
 #: Per-step scalar trace columns (the first columns of a trace row).
 TRACE_SCALARS = ("theta", "omega", "target", "contact_force", "ext_torque", "limit")
@@ -169,6 +185,11 @@ def _run_pair(q, n_ep, pj, pmu, pm, theta0, omega0, target, ext, settle,
     touched = False
     withdraw_sum = 0.0
     n_withdraw = 0
+    # force_cv: Welford accumulators of each muscle's force over steps >= settle
+    f_mu1 = 0.0
+    f_m21 = 0.0
+    f_mu2 = 0.0
+    f_m22 = 0.0
     bad = False
     t_sub = 0
     prev_tgt = 0.0
@@ -235,6 +256,14 @@ def _run_pair(q, n_ep, pj, pmu, pm, theta0, omega0, target, ext, settle,
         if step >= settle:
             err2 += dth * dth
             n_err += 1
+            f1 = mo[0, MO_FORCE]
+            d1 = f1 - f_mu1
+            f_mu1 += d1 / n_err
+            f_m21 += d1 * (f1 - f_mu1)
+            f2 = mo[1, MO_FORCE]
+            d2 = f2 - f_mu2
+            f_mu2 += d2 / n_err
+            f_m22 += d2 * (f2 - f_mu2)
         x = seg_dir * dth
         if x > seg_over:
             seg_over = x
@@ -283,6 +312,7 @@ def _run_pair(q, n_ep, pj, pmu, pm, theta0, omega0, target, ext, settle,
         scal[k, e, M_CONTACT] = n_steps * dt
         scal[k, e, M_WITHDRAW] = -math.pi
         scal[k, e, M_LIMIT] = 1.0
+        scal[k, e, M_FORCE_CV] = 1.0
         diverged[k, e] = True
         return
     scal[k, e, M_ERR] = math.sqrt(err2 / n_err) if n_err > 0 else 0.0
@@ -294,6 +324,11 @@ def _run_pair(q, n_ep, pj, pmu, pm, theta0, omega0, target, ext, settle,
     scal[k, e, M_CONTACT] = n_contact * dt
     scal[k, e, M_WITHDRAW] = withdraw_sum / n_withdraw if n_withdraw > 0 else 0.0
     scal[k, e, M_LIMIT] = n_limit / n_steps
+    f_cv = 0.0
+    f_den = f_mu1 + f_mu2
+    if n_err > 0 and f_den != 0.0:
+        f_cv = (math.sqrt(f_m21 / n_err) + math.sqrt(f_m22 / n_err)) / f_den
+    scal[k, e, M_FORCE_CV] = f_cv
     diverged[k, e] = False
 
 

@@ -40,7 +40,7 @@ __all__ = ["Metrics", "evaluate", "numba_threads", "METRIC_FIELDS"]
 
 #: The arrays of :class:`Metrics`, in order (all with leading axes ``(n_pop, n_episodes)``).
 METRIC_FIELDS = ("error_rms", "overshoot", "spikes_per_mu", "desens", "pain", "effort",
-                 "contact", "withdrawal", "limit", "diverged")
+                 "contact", "withdrawal", "limit", "force_cv", "diverged")
 
 
 @dataclass(frozen=True, eq=False)
@@ -57,6 +57,8 @@ class Metrics:
     - ``withdrawal``: ``(n_pop, n_ep)`` float64, mean distance from the obstacle after
       first contact, positive on its free side [rad].
     - ``limit``: ``(n_pop, n_ep)`` float64, fraction of steps on the hard range limit [-].
+    - ``force_cv``: ``(n_pop, n_ep)`` float64, steadiness: ``(sd_1 + sd_2) / (mean_1 + mean_2)``
+      of the two muscle forces after the settling window (Senn et al. 1997) [-].
     - ``diverged``: ``(n_pop, n_ep)`` bool; such episodes carry the worst scores.
     - ``trace``: ``None`` or ``{row: {name: array}}`` for the rows asked for with
       ``trace_individuals`` (keys: :func:`trace_dict`).
@@ -74,6 +76,7 @@ class Metrics:
     contact: np.ndarray
     withdrawal: np.ndarray
     limit: np.ndarray
+    force_cv: np.ndarray
     diverged: np.ndarray
     trace: dict | None = field(default=None, compare=False)
 

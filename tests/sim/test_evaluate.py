@@ -181,3 +181,47 @@ def test_task_encoder_noise_is_the_default_noise():
     # an explicit argument wins over the task's value
     assert_same(neuroevo.evaluate(g, ENC, noisy_task, PLANT, 9, 1, noise_sigma=0.0),
                 neuroevo.evaluate(g, ENC, TASK, PLANT, 9, 1))
+
+
+def test_force_cv_equals_numpy_over_the_traced_force():
+    # independent reference: NumPy's mean and population s.d. of the recorded muscle forces
+    # over the post-settle steps, combined as (sd1 + sd2) / (mean1 + mean2)
+    task = HoldTask(episodes=2, duration_s=1.0, settle_s=0.3, theta0_jitter_deg=8.0)
+    g = genes(3, seed=21)
+    m = neuroevo.evaluate(g, ENC, task, PLANT, 4, 0, trace_individuals=[0, 1, 2])
+    settle = task.make_episodes(4, 0, PLANT.dt_s).settle_steps
+    assert settle == 30
+    n_checked = 0
+    for row in range(3):
+        force = m.trace[row]["force"]                    # (n_ep, n_steps, 2) [N]
+        for e in range(2):
+            f = force[e, settle:]
+            ref = (f[:, 0].std() + f[:, 1].std()) / (f[:, 0].mean() + f[:, 1].mean())
+            assert m.force_cv[row, e] == pytest.approx(ref, rel=1e-9, abs=1e-15)
+            n_checked += ref > 1e-3
+    assert n_checked > 0   # at least one episode with a force that varies
+
+
+def test_force_cv_of_a_passive_limb_and_of_an_empty_window():
+    # no motor-unit drive, gravity off: the forces are passive tension only (small, slow changes)
+    from neuroevo.sim.closed_loop import run_closed_loop, trace_columns
+    from genomes import build_network_arrays
+
+    p = PlantParams.from_dict({**PLANT.to_dict(), "g_m_per_s2": 0.0})
+    n_in = 14
+    net = build_network_arrays(np.zeros((1, n_in, p.n_mu)), np.ones((1, n_in, p.n_mu), np.int32),
+                               0.0, 0.02, 20.0, n_sens=13, n_cmd=1, n_inter=0, n_mu=p.n_mu,
+                               tau_e=5e-3, tau_i=10e-3, t_ref=2e-3)
+    pa = p.kernel_arrays()
+    ep = HoldTask(episodes=1, duration_s=1.0, settle_s=0.0, theta0_jitter_deg=0.0).make_episodes(0, 0, p.dt_s)
+    sc, spk, div, tr = run_closed_loop(net, pa.pj, pa.pmu, pa.pm, ep.theta0, ep.omega0, ep.target,
+                                       ep.ext_torque, ep.settle_steps, record=True)
+    assert spk.sum() == 0 and not div.any()
+    f = tr[0, :, trace_columns(p.n_mu, n_in)["force"]]
+    assert f.mean() > 0.0
+    ref = (f[:, 0].std() + f[:, 1].std()) / (f[:, 0].mean() + f[:, 1].mean())
+    assert sc["force_cv"][0, 0] == pytest.approx(ref, rel=1e-9, abs=1e-15)
+    # an empty window (settle beyond the episode) gives 0, as error_rms does
+    sc2, _, _, _ = run_closed_loop(net, pa.pj, pa.pmu, pa.pm, ep.theta0, ep.omega0, ep.target,
+                                   ep.ext_torque, ep.n_steps + 5)
+    assert sc2["force_cv"][0, 0] == 0.0 and sc2["error_rms"][0, 0] == 0.0
