@@ -4,9 +4,9 @@ The generation loop (``neuroevo.evolution.loop``) hands a backend the gene matri
 generation and gets the metrics back; it never knows where the kernel ran.
 Two backends exist:
 
-- :class:`LocalBackend` (the embedded default, ``backend: {kind: local}``):
+- :class:`LocalBackend` (the embedded default, ``backend: {name: local}``):
   the numba kernel on this machine's cores, in this process.  Nothing to start.
-- :class:`neuroevo.backends.dask_cluster.DaskBackend` (``kind: dask``): the population is
+- :class:`neuroevo.backends.dask_cluster.DaskBackend` (``backend: {name: dask}``): the population is
   split into contiguous batches that Dask workers evaluate with the same
   kernel.  Imported lazily, so a local run never imports ``distributed``.
 
@@ -60,15 +60,16 @@ def _get(section: Any, key: str, default: Any = None) -> Any:
 def make_backend(config_section: Any, spec: EvalSpec, *, evaluator: Evaluator | None = None) -> Backend:
     """The backend a config's ``backend`` section asks for.
 
-    ``config_section`` is a dict or a model (``neuroevo.config``) with the keys
-    ``name`` (or ``kind``): ``"local"`` (default) or ``"dask"``; for local,
+    ``config_section`` is a dict or a model (``neuroevo.config.backend``:
+    ``LocalBackendConfig``, ``DaskBackendConfig``) with the keys
+    ``name``: ``"local"`` (default) or ``"dask"``; for local,
     ``threads`` (numba threads; None: all cores); for dask, ``scheduler``
     (``"tcp://HOST:PORT"`` of a running cluster; when given, ``workers`` is
     ignored), ``workers`` (start a ``LocalCluster`` of that many worker
     processes), ``threads_per_worker`` and ``batch_size`` (individuals per
     batch; None: automatic).  ``None`` gives the local backend.
     """
-    kind = _get(config_section, "name") or _get(config_section, "kind") or "local"
+    kind = _get(config_section, "name") or "local"
     if kind == "local":
         return LocalBackend(spec, threads=_get(config_section, "threads"), evaluator=evaluator)
     if kind == "dask":

@@ -1,4 +1,4 @@
-"""Evaluation on a Dask cluster (``backend: {kind: dask}``), same bits as local.
+"""Evaluation on a Dask cluster (``backend: {name: dask}``), same bits as local.
 
 :class:`DaskBackend` splits a generation's gene matrix ``(n_pop, n_genes)``
 into contiguous batches ``i:j`` and submits one Dask task per batch; each task

@@ -4,9 +4,9 @@ The generation loop (``neuroevo.evolution.loop``) hands a backend the gene matri
 generation and gets the metrics back; it never knows where the kernel ran.
 Two backends exist:
 
-- :class:`LocalBackend` (the embedded default, ``backend: {kind: local}``):
+- :class:`LocalBackend` (the embedded default, ``backend: {name: local}``):
   the numba kernel on this machine's cores, in this process.  Nothing to start.
-- :class:`neuroevo.backends.dask_cluster.DaskBackend` (``kind: dask``): the population is
+- :class:`neuroevo.backends.dask_cluster.DaskBackend` (``backend: {name: dask}``): the population is
   split into contiguous batches that Dask workers evaluate with the same
   kernel.  Imported lazily, so a local run never imports ``distributed``.
 

@@ -2,7 +2,7 @@
 
 Every fitness in the workbench is a *cost*: lower is better.
 
-Terms (``config.FITNESS_TERMS``; each the mean over a generation's episodes):
+Terms (``neuroevo.config.fitness.FITNESS_TERMS``, the one list of their names; each the mean over a generation's episodes):
 
 ======== ================= =================================================
 term     metric            meaning
@@ -26,16 +26,15 @@ from typing import NamedTuple
 
 import numpy as np
 
-from neuroevo.config import FITNESS_TERMS, FitnessConfig
+from neuroevo.config.fitness import FITNESS_TERMS, FitnessConfig
 
 __all__ = ["DIVERGED_TERM", "METRIC_OF_TERM", "Scores", "score_metrics"]
 
 #: Value of every term of a diverged episode (a finite "worst").
 DIVERGED_TERM = 1.0e6
 
-#: Which ``Metrics`` field feeds which term.
-METRIC_OF_TERM = {"error": "error_rms", "overshoot": "overshoot", "desens": "desens",
-                  "effort": "effort", "pain": "pain", "contact": "contact"}
+#: Which ``Metrics`` field feeds which term (the field of the same name, but for error).
+METRIC_OF_TERM = {t: {"error": "error_rms"}.get(t, t) for t in FITNESS_TERMS}
 
 
 class Scores(NamedTuple):

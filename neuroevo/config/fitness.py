@@ -1,0 +1,76 @@
+"""The ``fitness:`` section: how episode metrics become a cost (always minimised).
+
+:data:`FITNESS_TERMS` is the one list of the fitness term names; the weights
+model, the ``objectives`` choices and ``neuroevo.evolution.fitness`` are built
+from it.
+
+Example::
+
+    fitness: {mode: weighted, weights: {error: 1.0, desens: 0.5}}
+    fitness: {mode: multiobjective, objectives: [error, effort]}   # nsga2 only
+"""
+from __future__ import annotations
+
+from typing import Literal, Optional
+
+from pydantic import ConfigDict, Field, create_model, model_validator
+
+from neuroevo.config.base import StrictModel
+
+__all__ = ["FITNESS_TERMS", "DEFAULT_WEIGHTS", "TermName", "FitnessWeightsConfig",
+           "FitnessConfig"]
+
+#: Default weight of each fitness term; its key order is the order of arrays of
+#: terms ``(n_pop, n_terms)``.
+#:
+#: error: RMS angle error after the settling window [rad]; overshoot [rad];
+#: desens: desensitization integral [-]; effort [-]; pain: nociceptor integral [-];
+#: contact: obstacle contact (withdraw) [-].
+DEFAULT_WEIGHTS = {"error": 1.0, "overshoot": 0.0, "desens": 0.5, "effort": 0.01,
+                   "pain": 0.1, "contact": 0.0}
+
+#: Fitness terms, in the order used for arrays of terms ``(n_pop, n_terms)``.
+FITNESS_TERMS: tuple[str, ...] = tuple(DEFAULT_WEIGHTS)
+
+#: One fitness term name (the ``objectives`` entries).
+TermName = Literal[FITNESS_TERMS]  # type: ignore[valid-type]
+
+FitnessWeightsConfig = create_model(
+    "FitnessWeightsConfig",
+    __config__=ConfigDict(extra="forbid", frozen=True),
+    __doc__="""Weights of the fitness terms (each the mean over episodes), all >= 0.
+
+    error: RMS angle error after the settling window [rad];
+    overshoot [rad]; desens: desensitization integral [-]; effort [-];
+    pain: nociceptor integral [-]; contact: obstacle contact (withdraw) [-].
+    """,
+    **{t: (float, Field(w, ge=0)) for t, w in DEFAULT_WEIGHTS.items()})
+
+
+class FitnessConfig(StrictModel):
+    """How episode metrics become fitness (always minimised).
+
+    ``weighted``: cost = sum_t weight_t * term_t.  ``multiobjective``: the terms
+    listed in ``objectives`` (default: every term with a non-zero weight) are
+    separate objectives (NSGA-II only).
+    """
+    mode: Literal["weighted", "multiobjective"] = "weighted"
+    weights: FitnessWeightsConfig = Field(  # type: ignore[valid-type]
+        default_factory=FitnessWeightsConfig)
+    objectives: Optional[list[TermName]] = None
+
+    @model_validator(mode="after")
+    def _check(self):
+        if self.objectives is not None:
+            if len(self.objectives) < 1:
+                raise ValueError("objectives: give at least one term")
+            if len(set(self.objectives)) != len(self.objectives):
+                raise ValueError("objectives: a term is listed twice")
+        return self
+
+    def objective_terms(self) -> tuple[str, ...]:
+        """Objective names for multiobjective mode (in FITNESS_TERMS order if defaulted)."""
+        if self.objectives is not None:
+            return tuple(self.objectives)
+        w = self.weights
+        return tuple(t for t in FITNESS_TERMS if getattr(w, t) > 0) or ("error",)

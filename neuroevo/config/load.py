@@ -1,0 +1,200 @@
+"""Loading an experiment: YAML text -> validated :class:`ExperimentConfig`, with overrides.
+
+Only ``yaml.compose`` / ``yaml.safe_load`` are used.  Every error is one line
+``FILE:LINE: key.path: what was expected`` raised as :class:`core.errors.UserError`
+(see :mod:`neuroevo.config.yaml_errors`).
+
+Beyond the schema, :func:`validate_dict` checks what needs the other packages:
+the plant overrides build a ``plant.PlantParams``, the encoding builds with
+``genomes.make_encoding``, and the encoding's motoneurons match the plant's
+motor units.
+"""
+from __future__ import annotations
+
+import json
+import pathlib
+import re
+from typing import Any, Optional
+
+import yaml
+from pydantic import ValidationError
+
+import genomes
+from core.errors import UserError
+from neuroevo.config.encoding import encoding_params_dict
+from neuroevo.config.experiment import ExperimentConfig, resolved_dict
+from neuroevo.config.yaml_errors import describe, format_error, where
+from plant import PlantParams, PlantParamsError
+
+__all__ = ["validate_dict", "parse_experiment", "load_experiment", "apply_overrides",
+           "resolve_plant", "resolve_encoding"]
+
+
+def validate_dict(data: Any, source: str = "<config>", root=None) -> ExperimentConfig:
+    """Validate plain data (already loaded) into an ExperimentConfig, or raise UserError.
+
+    ``root``: the composed YAML node tree of ``data`` (None: messages without line numbers).
+    """
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise UserError(f"{source}:1: (top level): expected a mapping of keys, "
+                        f"got {type(data).__name__}")
+    try:
+        cfg = ExperimentConfig.model_validate(data)
+    except ValidationError as exc:
+        errs = exc.errors(include_url=False)
+        msg = format_error(errs[0], data, root, source)
+        if len(errs) > 1:
+            msg += f" (and {len(errs) - 1} more error{'s' if len(errs) > 2 else ''})"
+        raise UserError(msg) from None
+    plant_params = _check_plant(cfg, source, root)
+    _check_encoding(cfg, source, root, plant_params)
+    return cfg
+
+
+def _compose(text: str, source: str):
+    """``(root node tree, plain data)`` of YAML text, or UserError naming the bad line."""
+    try:
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        line = f":{mark.line + 1}" if mark is not None else ""
+        raise UserError(f"{source}{line}: invalid YAML: {problem}") from None
+    return root, data
+
+
+def parse_experiment(text: str, source: str = "<config>") -> ExperimentConfig:
+    """Parse YAML text (safe loader only) and validate it."""
+    root, data = _compose(text, source)
+    return validate_dict(data, source, root)
+
+
+def load_experiment(path: str | pathlib.Path, overrides: Optional[dict] = None
+                    ) -> ExperimentConfig:
+    """Read and validate an experiment file; ``overrides`` (dotted keys) are applied first."""
+    p = pathlib.Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise UserError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise UserError(f"{path}: is a folder, expected an experiment YAML file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise UserError(f"{path}: cannot read: {exc}") from None
+    root, data = _compose(text, str(path))
+    if overrides:
+        data = apply_overrides(data if data is not None else {}, overrides)
+    return validate_dict(data, str(path), root)
+
+
+def apply_overrides(data: dict, overrides: dict) -> dict:
+    """Return a copy of ``data`` with dotted-key overrides set (``{"task.n_episodes": 1}``).
+
+    A section the data leaves out starts from its embedded defaults, so
+    ``algorithm.sigma`` on a file without ``algorithm:`` keeps ``name: ga``.
+    """
+    if not isinstance(data, dict):
+        raise UserError("(top level): expected a mapping of keys")
+    out = json.loads(json.dumps(data))
+    defaults = None
+    for key, value in overrides.items():
+        parts = key.split(".")
+        cur = out
+        for depth, part in enumerate(parts[:-1]):
+            nxt = cur.get(part)
+            if not isinstance(nxt, dict):
+                nxt = {}
+                if depth == 0:   # a section the file leaves out: start from its defaults
+                    if defaults is None:
+                        defaults = resolved_dict(ExperimentConfig())
+                    sec = defaults.get(part)
+                    nxt = json.loads(json.dumps(sec)) if isinstance(sec, dict) else {}
+                cur[part] = nxt
+            cur = nxt
+        cur[parts[-1]] = value
+    return out
+
+
+# ---------------------------------------------------------------------------
+# cross-package checks: plant overrides, encoding, motor units
+# ---------------------------------------------------------------------------
+def resolve_plant(cfg: ExperimentConfig) -> PlantParams:
+    """``plant.PlantParams`` of the config (defaults + overrides). Raises UserError."""
+    return _check_plant(cfg, "<config>", None)
+
+
+def _check_plant(cfg: ExperimentConfig, source: str, root) -> PlantParams:
+    try:
+        return PlantParams.from_dict(dict(cfg.plant))
+    except PlantParamsError as exc:
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        key = getattr(exc, "key", None)
+        if key is None:
+            for k in sorted(cfg.plant, key=len, reverse=True):
+                if k in msg:
+                    key = k
+                    break
+        if key is None:
+            m = re.match(r"^'?([A-Za-z_]\w*)'?:", msg)
+            key = m.group(1) if m else None
+        if key is not None:
+            for pre in (f"'{key}':", f"{key}:"):
+                at = msg.find(pre)
+                if at >= 0:
+                    msg = msg[at + len(pre):].strip()
+                    break
+        loc = ["plant", key] if key else ["plant"]
+        raise UserError(f"{where(source, root, loc)}: {'.'.join(loc)}: {msg}") from None
+
+
+def resolve_encoding(cfg: ExperimentConfig, plant_params: Optional[PlantParams] = None):
+    """The encoding object of the config (``genomes.make_encoding``). Raises UserError.
+
+    ``plant_params``: the plant it must match (None: :func:`resolve_plant` of ``cfg``).
+    """
+    if plant_params is None:
+        plant_params = resolve_plant(cfg)
+    return _check_encoding(cfg, "<config>", None, plant_params)
+
+
+def _check_encoding(cfg: ExperimentConfig, source: str, root, plant_params: PlantParams):
+    name = cfg.encoding.name
+    if name not in genomes.ENCODINGS:
+        raise UserError(f"{where(source, root, ['encoding', 'name'])}: encoding.name: "
+                        f"unknown encoding {name!r} "
+                        f"(expected one of: {', '.join(sorted(genomes.ENCODINGS))})")
+    try:
+        enc = genomes.make_encoding(name, **encoding_params_dict(cfg))
+    except UserError as exc:
+        msg = str(exc).strip().splitlines()[0]
+        msg = re.sub(r"^encoding '[^']*':\s*", "", msg)
+        m = re.match(r"^([A-Za-z_]\w*(?:\.\w+)*): (.*)$", msg)
+        loc = ["encoding", "params"] + (m.group(1).split(".") if m else [])
+        msg = m.group(2) if m else msg
+        raise UserError(f"{where(source, root, loc)}: {'.'.join(loc)}: {msg}") from None
+    except ValidationError as exc:
+        e = exc.errors(include_url=False)[0]
+        loc = ["encoding", "params"] + [str(x) for x in e["loc"]]
+        raise UserError(f"{where(source, root, loc)}: {'.'.join(loc)}: {describe(e)}") from None
+    except (ValueError, TypeError, KeyError) as exc:
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        loc = ["encoding", "params"]
+        raise UserError(f"{where(source, root, loc)}: {'.'.join(loc)}: {msg}") from None
+    _check_n_mu(enc, plant_params, source, root)
+    return enc
+
+
+def _check_n_mu(enc, plant_params: PlantParams, source: str, root) -> None:
+    """The encoding's motoneurons must match the plant's motor units (one per unit).
+
+    An encoding whose parameters have no ``n_mu`` has no such constraint.
+    """
+    n_enc = getattr(enc.params, "n_mu", None)
+    if n_enc is not None and int(n_enc) != int(plant_params.n_mu):
+        loc = ["encoding", "params", "n_mu"]
+        raise UserError(f"{where(source, root, loc, fallback_loc=['encoding'])}: "
+                        f"encoding.params.n_mu: must equal the plant's motor units "
+                        f"({plant_params.n_mu}, from its mix), got {n_enc}")
