@@ -9,6 +9,7 @@ Subcommands (``neuroevo SUBCOMMAND --help`` for each)::
     replay RUN_DIR [--generation G] [--out FILE] [--plots DIR]
     validate EXPERIMENT.yaml [--set KEY=VALUE ...] [--print]
     inspect RUN_DIR [--json]
+    export RUN_DIR [--generation G | --genome FILE] --format nir --out FILE.nir
     schema [--out FILE]
     bench [--quick] [--skip-cold]
     demo [--out RUN_DIR] [--generations N]
@@ -165,6 +166,11 @@ def cmd_inspect(args) -> int:
     return 0
 
 
+def cmd_export(args) -> int:
+    from neuroevo.export import export_command
+    return export_command(args)
+
+
 def cmd_schema(args) -> int:
     from neuroevo.config import experiment_json_schema
     text = json.dumps(experiment_json_schema(), indent=2) + "\n"
@@ -301,6 +307,15 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("run_dir", metavar="RUN_DIR")
     i.add_argument("--json", action="store_true", help="one JSON object on stdout")
     i.set_defaults(func=cmd_inspect)
+
+    ex = sub.add_parser("export", help="write a run's controller as a NIR graph (docs/export.md)")
+    ex.add_argument("run_dir", metavar="RUN_DIR")
+    ex.add_argument("--generation", type=int, metavar="G", help="generation G's best (run log; "
+                    "default: the newest checkpoint's best)")
+    ex.add_argument("--genome", metavar="FILE", help="a genome file of the run's encoding instead")
+    ex.add_argument("--format", default="nir", metavar="FORMAT", help="export format (nir)")
+    ex.add_argument("--out", required=True, metavar="FILE.nir", help="file to write")
+    ex.set_defaults(func=cmd_export)
 
     sc = sub.add_parser("schema", help="print the experiment JSON Schema (for editors)")
     sc.add_argument("--out", metavar="FILE", help="write it to FILE instead of stdout")
