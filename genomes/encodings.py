@@ -66,7 +66,8 @@ class DirectEncodingParams(BaseModel):
     dt_n_ms: float = Field(1.0, gt=0.0, le=100.0, description="neural sub-step [ms]")
     tau_e_ms: float = Field(5.0, gt=0.0, description="excitatory synaptic time constant [ms]")
     tau_i_ms: float = Field(10.0, gt=0.0, description="inhibitory synaptic time constant [ms]")
-    t_ref_ms: float = Field(2.0, ge=0.0, description="absolute refractory period [ms]")
+    t_ref_ms: float = Field(2.0, ge=0.0, description="absolute refractory period [ms]; 0: none, "
+                            "so that a NIR export (neuroevo export) is exact")
     theta_mv: float = Field(20.0, gt=0.0, description="threshold above rest [mV]")
     v_reset_mv: float = Field(0.0, description="reset potential [mV]")
     w_max_mv: float = Field(50.0, gt=0.0, description="largest weight magnitude [mV jump of R*I]")
