@@ -365,6 +365,9 @@ def write_nir(path: str | os.PathLike, graph: nir.NIRGraph) -> Path:
     os.close(fd)
     try:
         nir.write(tmp, graph)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)   # mkstemp's 0600 would make the export private
         os.replace(tmp, path)
     except OSError as exc:
         raise UserError(f"{path}: cannot write ({exc.strerror or exc})") from None
