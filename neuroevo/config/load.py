@@ -6,8 +6,8 @@ Only ``yaml.compose`` / ``yaml.safe_load`` are used.  Every error is one line
 
 Beyond the schema, :func:`validate_dict` checks what needs the other packages:
 the plant overrides build a ``plant.PlantParams``, the encoding builds with
-``genomes.make_encoding``, and the encoding's motoneurons match the plant's
-motor units.
+``genomes.make_encoding``, the encoding's motoneurons match the plant's
+motor units, and the task can run on the plant (a task load the limb can hold).
 """
 from __future__ import annotations
 
@@ -50,6 +50,7 @@ def validate_dict(data: Any, source: str = "<config>", root=None) -> ExperimentC
         raise UserError(msg) from None
     plant_params = _check_plant(cfg, source, root)
     _check_encoding(cfg, source, root, plant_params)
+    _check_task_plant(cfg, source, root, plant_params)
     return cfg
 
 
@@ -185,6 +186,21 @@ def _check_encoding(cfg: ExperimentConfig, source: str, root, plant_params: Plan
         raise UserError(f"{where(source, root, loc)}: {'.'.join(loc)}: {msg}") from None
     _check_n_mu(enc, plant_params, source, root)
     return enc
+
+
+def _check_task_plant(cfg: ExperimentConfig, source: str, root, plant_params: PlantParams) -> None:
+    """The task must be able to run on the plant (e.g. a load the limb can hold)."""
+    from neuroevo.sim.evaluate import task_plant
+
+    try:
+        cfg.task.check_plant(task_plant(cfg.task, plant_params))
+    except UserError as exc:
+        msg = str(exc).strip().splitlines()[0]
+        m = re.match(r"^task\.([A-Za-z_]\w*): (.*)$", msg)
+        loc = ["task", m.group(1)] if m else ["task"]
+        msg = m.group(2) if m else msg
+        raise UserError(f"{where(source, root, loc, fallback_loc=['task'])}: "
+                        f"{'.'.join(loc)}: {msg}") from None
 
 
 def _check_n_mu(enc, plant_params: PlantParams, source: str, root) -> None:

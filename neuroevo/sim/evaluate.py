@@ -12,9 +12,11 @@
                           seed=1, generation=0)
     m.error_rms            # (8, 2) [rad]
 
-The episodes come from ``task.make_episodes(seed, generation, plant_params.dt_s)``
-(the same for every individual); the task's plant overrides (withdraw: the
-obstacle) are applied with ``PlantParams.from_dict({**p.to_dict(), **overrides})``.
+The episodes come from ``task.make_episodes(seed, generation, plant_params.dt_s,
+plant=params)`` (the same for every individual; ``params`` is the plant they run
+on, which loads given as a fraction of the limb's strength need); the task's plant
+overrides (withdraw: the obstacle) are applied first, with
+``PlantParams.from_dict({**p.to_dict(), **overrides})``.
 Genomes are decoded by ``encoding.decode`` and run by the fused kernel of
 :mod:`neuroevo.sim.closed_loop`, whose docstring defines every metric.
 
@@ -228,7 +230,7 @@ def evaluate(genomes, encoding, task, plant_params, seed: int, generation: int, 
         raise UserError(f"noise_sigma: expected a finite value >= 0, got {noise_sigma!r}")
     n_pop = g.shape[0]
     params = task_plant(task, plant_params)
-    ep: Episodes = task.make_episodes(seed, generation, float(params.dt_s))
+    ep: Episodes = task.make_episodes(seed, generation, float(params.dt_s), plant=params)
     pa = params.kernel_arrays()
     pj, pmu, pm = pa.pj, pa.pmu, pa.pm
     net = encoding.decode(g)

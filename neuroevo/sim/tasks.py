@@ -15,7 +15,13 @@ part of the key: the same episodes every generation.
 Kinds (theta = 0 is fully flexed, pi hangs straight down; gravity pulls toward
 pi; muscle 1 flexes toward 0, muscle 2 extends toward pi):
 
-- ``hold``: hold ``target_deg`` against gravity from ``theta0_deg``.
+- ``hold``: hold ``target_deg`` against gravity from ``theta0_deg``; optionally
+  against a constant external load (``load_nm``, or ``load_fraction`` of muscle
+  1's maximal isometric torque at the target angle).
+- ``ramp``: hold ``target_deg`` while an external load rises slowly from 0 to
+  ``peak_fraction`` of that maximal torque and falls back (a triangle, or a
+  trapezoid with ``plateau_s``): the protocol recruitment thresholds are
+  measured with.
 - ``reach``: the target steps between ``targets_deg`` every ``segment_s``.
 - ``track``: a smooth target, ``center_deg`` plus a sum of sinusoids whose
   phases are drawn per episode.
@@ -33,13 +39,23 @@ is taken over steps at or after ``settle_s``), ``resample_each_generation`` and
 keyed by seed, generation, global individual index and episode, so it is the
 same whatever the batch split); most have ``*_jitter_deg`` keys: a uniform draw in ``[-jitter, +jitter]`` added
 per episode.
+
+Loads (``hold``'s ``load_nm``/``load_fraction``, ``ramp``): a load is a
+positive (counterclockwise) external torque, which pulls the limb down toward
+pi like gravity, so muscle 1 (the flexor) must hold it.  Fractions are of
+``T_max(target)``, muscle 1's isometric torque with every unit tetanised at
+nominal C0 (:mod:`neuroevo.sim.loads`); a load the limb cannot hold even then
+(above the holding capacity ``C(target)`` = ``T_max`` minus the weight and the
+passive torques) is refused with a one-line error.  These tasks need the plant:
+``make_episodes(seed, generation, dt, plant=params)`` (``neuroevo.evaluate``
+passes it).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Literal, Optional, Union
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
@@ -54,6 +70,7 @@ __all__ = [
     "TrackTask",
     "PerturbTask",
     "WithdrawTask",
+    "RampTask",
     "TaskConfig",
     "TASKS",
     "make_task",
@@ -150,10 +167,35 @@ class TaskBase(BaseModel):
         """
         return {}
 
-    def make_episodes(self, seed: int, generation: int, dt: float) -> Episodes:
-        """The episodes of ``generation`` for plant step ``dt`` [s], deterministic in (seed, generation)."""
+    def needs_plant(self) -> bool:
+        """True when the episodes depend on the plant (a load given as a fraction of its strength)."""
+        return False
+
+    def check_plant(self, plant_params) -> None:
+        """Raise :class:`UserError` (one line) if this task cannot run on ``plant_params``
+        (e.g. a load beyond what the limb can hold).  Called by :meth:`make_episodes` when it
+        is given the plant, and by the config loader."""
+
+    def _external_load(self, t, target_rad: float, plant_params):
+        """The task's load ``(n_steps,)`` [N m] at step starts ``t`` [s] for an episode whose
+        target is ``target_rad``, or None (no load).  ``plant_params`` may be None unless
+        :meth:`needs_plant`."""
+        return None
+
+    def make_episodes(self, seed: int, generation: int, dt: float, plant=None) -> Episodes:
+        """The episodes of ``generation`` for plant step ``dt`` [s], deterministic in (seed, generation).
+
+        ``plant``: the ``plant.PlantParams`` the episodes run on (overrides applied); needed by
+        tasks whose load is a fraction of the limb's strength (:meth:`needs_plant`), and used to
+        refuse a load the limb cannot hold (:meth:`check_plant`).
+        """
         if not (dt > 0.0 and math.isfinite(dt)):
             raise UserError(f"task: plant step dt must be positive and finite, got {dt!r}")
+        if plant is None and self.needs_plant():
+            raise UserError(f"task {self.name}: its load is a fraction of the limb's strength, "
+                            f"so its episodes need the plant (make_episodes(..., plant=...))")
+        if plant is not None:
+            self.check_plant(plant)
         n_ep, n_steps = self.episodes, self.n_steps(dt)
         g = int(generation) if self.resample_each_generation else 0
         theta0 = np.empty(n_ep)
@@ -164,6 +206,9 @@ class TaskBase(BaseModel):
         for ep in range(n_ep):
             rng = episode_rng(seed, g, ep)
             theta0[ep], omega0[ep] = self._episode(rng, t, target[ep], ext[ep])
+            load = self._external_load(t, float(target[ep, 0]), plant)
+            if load is not None:
+                ext[ep] += load
         for name, arr in (("theta0", theta0), ("omega0", omega0), ("target", target), ("ext_torque", ext)):
             if not np.all(np.isfinite(arr)):  # pragma: no cover - validated models cannot produce this
                 raise UserError(f"task {self.name}: generated non-finite {name}")
@@ -184,14 +229,83 @@ def _clip_angle(x: float) -> float:
     return min(max(x, math.radians(_ANGLE_MIN_DEG)), math.radians(_ANGLE_MAX_DEG))
 
 
+def _check_load(task, plant_params, targets_rad, peak_nm_of, key: str) -> None:
+    """UserError when the load ``peak_nm_of(target)`` [N m] exceeds the holding capacity there."""
+    from neuroevo.sim.loads import holding_capacity_nm, max_flexor_torque_nm
+
+    for tg in targets_rad:
+        need = peak_nm_of(tg)
+        cap = holding_capacity_nm(plant_params, tg)
+        if need > cap:
+            tmax = max_flexor_torque_nm(plant_params, tg)
+            raise UserError(
+                f"task.{key}: a load of {need:.4g} N m at {math.degrees(tg):.1f} deg is beyond what "
+                f"the limb can hold there ({cap:.4g} N m = {cap / tmax:.3f} of muscle 1's maximal "
+                f"torque {tmax:.4g} N m, the rest going to the weight and passive torques)")
+
+
+def _targets_of(task) -> list[float]:
+    """The extreme targets [rad] a task's episodes can have (target_deg +- target_jitter_deg)."""
+    lo = _clip_angle(math.radians(task.target_deg - task.target_jitter_deg))
+    hi = _clip_angle(math.radians(task.target_deg + task.target_jitter_deg))
+    mid = _clip_angle(math.radians(task.target_deg))
+    return sorted({lo, mid, hi})
+
+
 class HoldTask(TaskBase):
-    """Hold ``target_deg`` against gravity from ``theta0_deg`` (both jittered per episode)."""
+    """Hold ``target_deg`` against gravity from ``theta0_deg`` (both jittered per episode).
+
+    Optional constant load, from step 0 to the end (at most one of the two keys):
+
+    - ``load_nm`` [N m] >= 0: an external torque pulling the limb down (toward pi);
+    - ``load_fraction`` in [0, 1]: that load as a fraction of ``T_max(target)``,
+      muscle 1's maximal isometric torque at the episode's target
+      (:func:`neuroevo.sim.loads.max_flexor_torque_nm`; 0.1564 N m at 90 deg
+      with the default plant, whose weight is 0.26 of it there).
+
+    A load beyond the holding capacity at a target the episodes can have
+    (``target_deg +- target_jitter_deg``) is refused (one-line error, exit 2).
+    With neither key (the default) the episodes are bit for bit today's.
+    """
 
     name: Literal["hold"] = "hold"
     target_deg: AngleDeg = 90.0
     target_jitter_deg: JitterDeg = 0.0
     theta0_deg: AngleDeg = 90.0
     theta0_jitter_deg: JitterDeg = 20.0
+    load_nm: Optional[float] = Field(None, ge=0.0, le=100.0,
+                                     description="constant external load pulling the limb down [N m]")
+    load_fraction: Optional[float] = Field(
+        None, ge=0.0, le=1.0,
+        description="constant load as a fraction of muscle 1's maximal isometric torque at the target")
+
+    @model_validator(mode="after")
+    def _one_load(self):
+        if self.load_nm is not None and self.load_fraction is not None:
+            raise ValueError("load_nm and load_fraction: give at most one of the two")
+        return self
+
+    def needs_plant(self) -> bool:
+        return self.load_fraction is not None
+
+    def _load_at(self, plant_params, target_rad: float) -> float:
+        if self.load_nm is not None:
+            return float(self.load_nm)
+        from neuroevo.sim.loads import max_flexor_torque_nm
+
+        return float(self.load_fraction) * max_flexor_torque_nm(plant_params, target_rad)
+
+    def check_plant(self, plant_params) -> None:
+        if self.load_nm is None and self.load_fraction is None:
+            return
+        key = "load_nm" if self.load_nm is not None else "load_fraction"
+        _check_load(self, plant_params, _targets_of(self),
+                    lambda tg: self._load_at(plant_params, tg), key)
+
+    def _external_load(self, t, target_rad, plant_params):
+        if self.load_nm is None and self.load_fraction is None:
+            return None
+        return np.full(t.shape, self._load_at(plant_params, target_rad))
 
     def _episode(self, rng, t, target_out, ext_out):
         tgt = _clip_angle(math.radians(self.target_deg) + _jit(rng, self.target_jitter_deg))
@@ -350,14 +464,117 @@ class WithdrawTask(TaskBase):
         return th0, 0.0
 
 
+class RampTask(TaskBase):
+    """Hold ``target_deg`` while an external load rises slowly and falls back.
+
+    The load (a torque pulling the limb down, as ``hold``'s) is
+    ``peak_fraction * T_max(target) * r(t)`` with ``T_max`` muscle 1's maximal
+    isometric torque at the episode's target (:mod:`neuroevo.sim.loads`) and
+    ``r`` a trapezoid of the step start time ``t = k dt``: 0 until
+    ``start_s``, rising linearly to 1 over ``rise_s``, 1 for ``plateau_s``,
+    falling linearly to 0 over ``fall_s``, then 0.  ``plateau_s = 0`` (the
+    default) makes it a triangle.  ``rise_s`` and ``fall_s`` default to each
+    other, and when neither is given to half of what ``start_s`` and
+    ``plateau_s`` leave of ``duration_s`` (a symmetric ramp filling the
+    episode).  It must fit in ``duration_s``.  This is the slowly rising
+    contraction that recruitment thresholds are measured with (Milner-Brown,
+    Stein & Yemm 1973): the muscle-1 force at each unit's onset on the rising
+    side.
+
+    Defaults: 90 deg target and start, the start jittered by +-5 deg per
+    episode (``theta0_jitter_deg``; 0 makes every episode the same whatever
+    the seed, as the ``analyze`` probe has it), 0.6 of ``T_max`` (0.094 N m
+    with the default plant; with the weight, 0.86 of ``T_max`` at the peak),
+    10 s up and 10 s down in a 20 s episode.  A peak beyond the holding
+    capacity is refused (one-line error, exit 2).
+    """
+
+    name: Literal["ramp"] = "ramp"
+    duration_s: float = Field(20.0, gt=0.0, le=3600.0, description="episode length [s]")
+    target_deg: AngleDeg = 90.0
+    target_jitter_deg: JitterDeg = 0.0
+    theta0_deg: AngleDeg = 90.0
+    theta0_jitter_deg: JitterDeg = 5.0
+    peak_fraction: float = Field(0.6, gt=0.0, le=1.0,
+                                 description="peak load as a fraction of muscle 1's maximal "
+                                             "isometric torque at the target")
+    start_s: float = Field(0.0, ge=0.0, description="load 0 until then [s]")
+    rise_s: Optional[float] = Field(
+        None, gt=0.0, description="rise from 0 to the peak [s] (default: fall_s, or half of "
+                                  "duration_s - start_s - plateau_s)")
+    plateau_s: float = Field(0.0, ge=0.0, description="time at the peak [s] (0: a triangle)")
+    fall_s: Optional[float] = Field(
+        None, gt=0.0, description="fall from the peak to 0 [s] (default: rise_s, or half of "
+                                  "duration_s - start_s - plateau_s)")
+
+    @model_validator(mode="after")
+    def _fits(self):
+        if self.rise_s is None and self.fall_s is None \
+                and self.start_s + self.plateau_s >= self.duration_s:
+            raise ValueError(f"start_s + plateau_s ({self.start_s + self.plateau_s:g} s) leaves no "
+                             f"time of duration_s ({self.duration_s:g} s) for the rise and fall")
+        end = self.start_s + self.rise_time_s + self.plateau_s + self.fall_time_s
+        if end > self.duration_s * (1.0 + 1e-12):
+            raise ValueError(f"the ramp (start_s + rise_s + plateau_s + fall_s = {end:g} s) must "
+                             f"fit in duration_s ({self.duration_s:g} s)")
+        return self
+
+    @property
+    def rise_time_s(self) -> float:
+        """The rise [s] as resolved (class doc)."""
+        if self.rise_s is not None:
+            return float(self.rise_s)
+        if self.fall_s is not None:
+            return float(self.fall_s)
+        return 0.5 * (self.duration_s - self.start_s - self.plateau_s)
+
+    @property
+    def fall_time_s(self) -> float:
+        """The fall [s] as resolved (class doc)."""
+        return float(self.fall_s) if self.fall_s is not None else self.rise_time_s
+
+    def needs_plant(self) -> bool:
+        return True
+
+    def profile(self, t) -> np.ndarray:
+        """``r(t)`` in [0, 1] at times ``t`` [s] (the trapezoid of the class doc)."""
+        t = np.asarray(t, dtype=np.float64)
+        rise = self.rise_time_s
+        t2 = self.start_s + rise + self.plateau_s
+        up = np.clip((t - self.start_s) / rise, 0.0, 1.0)
+        down = np.clip(1.0 - (t - t2) / self.fall_time_s, 0.0, 1.0)
+        return np.where(t < t2, up, down)
+
+    def check_plant(self, plant_params) -> None:
+        from neuroevo.sim.loads import max_flexor_torque_nm
+
+        _check_load(self, plant_params, _targets_of(self),
+                    lambda tg: self.peak_fraction * max_flexor_torque_nm(plant_params, tg),
+                    "peak_fraction")
+
+    def _episode(self, rng, t, target_out, ext_out):
+        tgt = _clip_angle(math.radians(self.target_deg) + _jit(rng, self.target_jitter_deg))
+        th0 = _clip_angle(math.radians(self.theta0_deg) + _jit(rng, self.theta0_jitter_deg))
+        target_out[:] = tgt
+        return th0, 0.0
+
+    def _external_load(self, t, target_rad, plant_params):
+        from neuroevo.sim.loads import max_flexor_torque_nm
+
+        peak = self.peak_fraction * max_flexor_torque_nm(plant_params, target_rad)
+        return peak * self.profile(t)
+
+
 #: The task models by name.
 TASKS: dict[str, type[TaskBase]] = {
     "hold": HoldTask, "reach": ReachTask, "track": TrackTask, "perturb": PerturbTask, "withdraw": WithdrawTask,
+    "ramp": RampTask,
 }
 
 #: Discriminated union of the task models, keyed on ``name`` (for the experiment schema).
 TaskConfig = Annotated[
-    Union[HoldTask, ReachTask, TrackTask, PerturbTask, WithdrawTask], Field(discriminator="name")]
+    Union[HoldTask, ReachTask, TrackTask, PerturbTask, WithdrawTask, RampTask],
+    Field(discriminator="name")]
 
 _ADAPTER = TypeAdapter(TaskConfig)
 

@@ -7,14 +7,16 @@ import pytest
 
 from core.errors import UserError
 from neuroevo.sim.tasks import TASKS, HoldTask, PerturbTask, ReachTask, TrackTask, WithdrawTask, make_task
+from plant import PlantParams
 
 DT = 0.01
+PLANT = PlantParams()
 
 
 @pytest.mark.parametrize("name", sorted(TASKS))
 def test_episode_shapes_and_finiteness(name):
     task = make_task({"name": name, "episodes": 3, "duration_s": 2.0, "settle_s": 0.5})
-    ep = task.make_episodes(seed=7, generation=0, dt=DT)
+    ep = task.make_episodes(seed=7, generation=0, dt=DT, plant=PLANT)
     assert ep.theta0.shape == (3,) and ep.omega0.shape == (3,)
     assert ep.target.shape == (3, 200) and ep.ext_torque.shape == (3, 200)
     assert ep.settle_steps == 50
@@ -27,9 +29,9 @@ def test_episode_shapes_and_finiteness(name):
 @pytest.mark.parametrize("name", sorted(TASKS))
 def test_same_seed_same_episodes_different_seed_different(name):
     task = make_task({"name": name, "episodes": 2, "duration_s": 3.0})
-    a = task.make_episodes(1, 0, DT)
-    b = task.make_episodes(1, 0, DT)
-    c = task.make_episodes(2, 0, DT)
+    a = task.make_episodes(1, 0, DT, plant=PLANT)
+    b = task.make_episodes(1, 0, DT, plant=PLANT)
+    c = task.make_episodes(2, 0, DT, plant=PLANT)
     for f in ("theta0", "omega0", "target", "ext_torque"):
         assert np.array_equal(getattr(a, f), getattr(b, f))
     differs = [not np.array_equal(getattr(a, f), getattr(c, f)) for f in ("theta0", "target", "ext_torque")]
