@@ -332,6 +332,9 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--generations", type=int, metavar="N")
     progress_flags(d)
     d.set_defaults(func=cmd_demo)
+
+    from neuroevo.study.cli import add_parser as add_study_parser
+    add_study_parser(sub, _Parser, progress_flags)   # neuroevo study run|resume|report|...
     return p
 
 

@@ -1,0 +1,11 @@
+"""Studies: one base experiment under named conditions x seeds, with statistics (issue 11).
+
+- :mod:`neuroevo.study.schema`: the study file (strict pydantic model, JSON Schema) and
+  :func:`~neuroevo.study.schema.load_study`, which validates every condition up front;
+- :mod:`neuroevo.study.run`: :func:`~neuroevo.study.run.run_study` /
+  :func:`~neuroevo.study.run.resume_study`, each (condition, seed) an ordinary run folder,
+  locally or several at once on Dask;
+- :mod:`neuroevo.study.report`: medians with bootstrap CIs, Wilcoxon, Mann-Whitney U
+  (Holm), Wilson shares; study.json / .csv / .md and plots;
+- :mod:`neuroevo.study.stats`: the statistics, NaN-safe.
+"""

@@ -1,0 +1,145 @@
+"""``neuroevo study ...``: the study subcommands (registered by ``neuroevo.cli``).
+
+::
+
+    neuroevo study run STUDY.yaml --out DIR [--backend local|dask] [--workers N]
+                       [--scheduler ADDR] [--threads T] [--progress] [--no-report]
+    neuroevo study resume DIR [--backend local|dask] [--workers N] [--scheduler ADDR]
+                       [--threads T] [--progress]
+    neuroevo study report DIR [--json] [--no-plots]
+    neuroevo study validate STUDY.yaml
+    neuroevo study schema [--out FILE]
+"""
+from __future__ import annotations
+
+import json
+import pathlib
+import sys
+
+from core.errors import UserError
+
+__all__ = ["add_parser"]
+
+
+def _dask(args):
+    backend = args.backend
+    if backend is None and (args.scheduler or args.workers is not None):
+        backend = "dask"
+    if backend == "local" and (args.scheduler or args.workers is not None):
+        raise UserError("--scheduler and --workers need --backend dask, not --backend local")
+    if backend != "dask":
+        return None
+    if args.scheduler and args.workers is not None:
+        raise UserError("give either --scheduler (connect to a cluster) or --workers (start one)")
+    if args.workers is not None and args.workers < 1:
+        raise UserError(f"--workers: expected an integer >= 1, got {args.workers}")
+    return {"scheduler": args.scheduler} if args.scheduler else {"workers": args.workers or 2}
+
+
+def _threads(args):
+    if args.threads is not None and args.threads < 1:
+        raise UserError(f"--threads: expected an integer >= 1, got {args.threads}")
+    return args.threads
+
+
+def _summary(res) -> None:
+    t = res.timings
+    print(f"{res.out}: {t['n_runs']} runs ({t['already_done']} already done), "
+          f"{t['total_s']:.1f} s, outside the runs {100 * (t['outside_share'] or 0):.2f} %")
+    if res.report is not None:
+        print(f"report: {res.out / 'study.md'}, {res.out / 'study.json'}")
+
+
+def cmd_run(args) -> int:
+    from neuroevo.study.run import run_study
+    res = run_study(args.study, args.out, dask=_dask(args), threads=_threads(args),
+                    progress=args.progress, report=not args.no_report)
+    _summary(res)
+    return 0
+
+
+def cmd_resume(args) -> int:
+    from neuroevo.study.run import resume_study
+    res = resume_study(args.dir, dask=_dask(args), threads=_threads(args),
+                       progress=args.progress, report=not args.no_report)
+    _summary(res)
+    return 0
+
+
+def cmd_report(args) -> int:
+    from neuroevo.study.report import write_report
+    rep = write_report(args.dir, plots=not args.no_plots)
+    if args.json:
+        print(json.dumps(rep, sort_keys=False))
+    else:
+        print((pathlib.Path(args.dir) / "study.md").read_text(encoding="utf-8"))
+    return 0
+
+
+def cmd_validate(args) -> int:
+    from neuroevo.study.schema import load_study
+    rs = load_study(args.study)
+    n = len(rs.conditions) * len(rs.study.seeds)
+    print(f"ok: {args.study}: {len(rs.conditions)} conditions x {len(rs.study.seeds)} seeds = "
+          f"{n} runs, reference {rs.study.reference}, probe {rs.study.probe}")
+    return 0
+
+
+def cmd_schema(args) -> int:
+    from neuroevo.study.schema import study_json_schema
+    text = json.dumps(study_json_schema(), indent=2) + "\n"
+    if args.out:
+        try:
+            pathlib.Path(args.out).write_text(text, encoding="utf-8")
+        except OSError as exc:
+            raise UserError(f"{args.out}: cannot write ({exc.strerror})") from None
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def add_parser(sub, parser_class, progress_flags) -> None:
+    """Register ``study`` and its subcommands on the top-level subparsers ``sub``."""
+    st = sub.add_parser("study", help="studies: one experiment under named conditions x seeds, "
+                        "with statistics")
+    ss = st.add_subparsers(dest="study_cmd", metavar="STUDY_COMMAND", parser_class=parser_class)
+    ss.required = True
+
+    def backend_flags(sp):
+        sp.add_argument("--backend", choices=("local", "dask"), help="local: one run after "
+                        "another here; dask: several runs at once, one per worker")
+        sp.add_argument("--workers", type=int, metavar="N", help="start a Dask LocalCluster of N "
+                        "single-threaded workers (implies --backend dask; default 2)")
+        sp.add_argument("--scheduler", metavar="ADDR", help="run on the Dask cluster at "
+                        "tcp://HOST:PORT (implies --backend dask)")
+        sp.add_argument("--threads", type=int, metavar="T", help="numba threads of each local "
+                        "run (default: all cores)")
+        sp.add_argument("--no-report", action="store_true", help="do not write the report at "
+                        "the end")
+
+    r = ss.add_parser("run", help="run every (condition, seed) of a study, then report")
+    r.add_argument("study", metavar="STUDY.yaml")
+    r.add_argument("--out", metavar="DIR", required=True, help="the study folder (new or empty)")
+    backend_flags(r)
+    progress_flags(r)
+    r.set_defaults(func=cmd_run)
+
+    s = ss.add_parser("resume", help="finish what is missing in a study folder (same bits)")
+    s.add_argument("dir", metavar="DIR")
+    backend_flags(s)
+    progress_flags(s)
+    s.set_defaults(func=cmd_resume)
+
+    p = ss.add_parser("report", help="statistics over seeds: study.json, study.csv, study.md, plots")
+    p.add_argument("dir", metavar="DIR")
+    p.add_argument("--json", action="store_true", help="print study.json on stdout")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.set_defaults(func=cmd_report)
+
+    v = ss.add_parser("validate", help="check a study file (every condition) without running it")
+    v.add_argument("study", metavar="STUDY.yaml")
+    v.set_defaults(func=cmd_validate)
+
+    sc = ss.add_parser("schema", help="print the study JSON Schema")
+    sc.add_argument("--out", metavar="FILE")
+    sc.set_defaults(func=cmd_schema)

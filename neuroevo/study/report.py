@@ -1,0 +1,471 @@
+"""The study report: statistics over seeds per condition, files and plots.
+
+:func:`build_report` reads a study folder (``neuroevo.study.run``) and returns
+the contents of ``DIR/study.json``::
+
+    {"study": NAME, "study_hash": hex, "probe": NAME, "reference": NAME,
+     "seeds": [...], "complete": bool, "missing": ["cond/seed_s", ...],
+     "conditions": {NAME: {
+        "n": int,                                   # runs analysed
+        "cost": {"median", "ci95": [lo, hi], "p_vs_reference"},
+        "muscle1": {
+           "rho":         {"median", "ci95", "wilcoxon_p", "p_vs_reference"},
+           "concordance": {"median", "ci95", "wilcoxon_p", "p_vs_reference"},
+           "ordered_share": {"value", "ci95", "k", "n"},
+           METRIC: {"median", "ci95", "p_vs_reference"}, ...},
+        "muscle2": {...},
+        "gen0": {"muscle1": {"rho": {"median", "ci95", "wilcoxon_p", "n"}}, "muscle2": {...}}}},
+     "baselines": {NAME: {"cost": x, "muscle1": {"rho", "rho_null_975", "concordance", ...},
+                          "muscle2": {...}}},
+     "checks": {"gen0_rho": {"muscle1": {"median", "ci95", "n", "wilcoxon_p", "centred"},
+                             "muscle2": {...}}}}
+
+Definitions (``neuroevo.study.stats``): medians with a 95 % percentile-
+bootstrap CI over seeds (fixed seed); ``wilcoxon_p``: two-sided one-sample
+Wilcoxon signed-rank test against 0 (rho) or 0.5 (concordance: the
+expectation of a random order); ``p_vs_reference``: two-sided Mann-Whitney U
+of the condition's seeds against the reference's, Holm-adjusted over the
+non-reference conditions, one family per metric and muscle (None for the
+reference itself); ``ordered_share``: the share of seeds whose rho exceeds
+its permutation null's 97.5th percentile (``rho_null_975``), an undefined rho
+counting as not ordered, with a Wilson 95 % interval.  ``cost`` is the run's
+final best weighted cost (the hall of fame's best; lower is better).
+Recruitment figures are those of the run's best genome on the probe; ``gen0``
+the same for generation 0's best genome, the guard that order is not built in
+(``checks.gen0_rho``: all runs pooled, each distinct generation-0 genome once;
+``centred``: the CI of that median contains 0).
+Every figure that cannot be computed (too few seeds, undefined metrics) is
+``null``.
+
+Files: ``study.json``; ``study.csv`` (one row per run); ``study.md`` (the
+tables); ``plots/rho_by_condition.png``, ``plots/cost_by_condition.png``,
+``plots/rho_over_generations.png`` (median over seeds of the per-generation
+best's rho, where the run log carries it).
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import pathlib
+from typing import Any, Optional
+
+from neuroevo.study import stats as st
+
+__all__ = ["build_report", "write_report", "analyse_baselines", "collect_runs", "EXTRA_METRICS",
+           "format_markdown"]
+
+MUSCLES = ("muscle1", "muscle2")
+TYPES = ("S", "FR", "FF")
+#: per-muscle recruitment figures reported beside rho and concordance: (name, key, type or None)
+EXTRA_METRICS = (
+    [(f"pulse_share_{t}", "pulse_share", t) for t in TYPES]
+    + [(f"min_c0_ratio_{t}", "min_c0_ratio", t) for t in TYPES]
+    + [("force_cv", "force_cv", None), ("switches_per_s", "switches_per_s", None),
+       ("substitutions_per_s", "substitutions_per_s", None)])
+
+
+def _get(d: Optional[dict], muscle: str, key: str, sub: Optional[str] = None):
+    if not d:
+        return None
+    m = d.get(muscle)
+    if not isinstance(m, dict):
+        return None
+    v = m.get(key)
+    if sub is not None:
+        v = v.get(sub) if isinstance(v, dict) else None
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return None
+    return None if (isinstance(v, float) and math.isnan(v)) else float(v)
+
+
+def _ordered(d: Optional[dict], muscle: str) -> bool:
+    r, q = _get(d, muscle, "rho"), _get(d, muscle, "rho_null_975")
+    return r is not None and q is not None and r > q
+
+
+def collect_runs(out) -> tuple[Any, str, list[dict], list[str]]:
+    """``(resolved study, hash, rows, missing)``: one row per analysed run, in study order."""
+    from neuroevo.study.run import analysis_file, load_resolved
+    out = pathlib.Path(out)
+    rs, h = load_resolved(out)
+    rows, missing = [], []
+    for c in rs.conditions:
+        for s in rs.study.seeds:
+            p = analysis_file(out, c, s)
+            if not p.is_file():
+                missing.append(f"{c}/seed_{s}")
+                continue
+            rec = json.loads(p.read_text(encoding="utf-8"))
+            ana = rec.get("analysis") or {}
+            rows.append({"condition": c, "seed": int(s), "generation": rec["generation"],
+                         "cost": rec["best_fitness"], "terms": rec.get("best_terms", {}),
+                         "final": ana.get("final"), "gen0": ana.get("gen0")})
+    return rs, h, rows, missing
+
+
+def _summ(values, mu: Optional[float] = None) -> dict:
+    m = st.median_ci(values)
+    out = {"median": m["median"], "ci95": m["ci95"]}
+    if mu is not None:
+        out["wilcoxon_p"] = st.wilcoxon_p(values, mu)
+    return out
+
+
+def build_report(out) -> dict:
+    """The ``study.json`` dict of a study folder (module docstring)."""
+    rs, h, rows, missing = collect_runs(out)
+    conds = rs.conditions
+    ref = rs.study.reference
+    by = {c: [r for r in rows if r["condition"] == c] for c in conds}
+    res: dict = {"study": rs.study.name, "study_hash": h, "probe": rs.study.probe,
+                 "reference": ref, "seeds": list(rs.study.seeds), "complete": not missing,
+                 "missing": missing, "conditions": {}}
+    # the samples: (condition, muscle or None, metric) -> list over seeds
+    samples: dict = {}
+    for c in conds:
+        rr = by[c]
+        samples[(c, None, "cost")] = [r["cost"] for r in rr]
+        for m in MUSCLES:
+            samples[(c, m, "rho")] = [_get(r["final"], m, "rho") for r in rr]
+            samples[(c, m, "concordance")] = [_get(r["final"], m, "concordance") for r in rr]
+            for name, key, sub in EXTRA_METRICS:
+                samples[(c, m, name)] = [_get(r["final"], m, key, sub) for r in rr]
+    # Mann-Whitney vs the reference, Holm per (muscle, metric) family
+    pref: dict = {}
+    others = [c for c in conds if c != ref]
+    metric_keys = {(m, k) for (_, m, k) in samples}
+    for (m, k) in metric_keys:
+        raw = [st.mannwhitney_p(samples[(c, m, k)], samples[(ref, m, k)]) for c in others]
+        for c, p in zip(others, st.holm(raw)):
+            pref[(c, m, k)] = p
+    for c in conds:
+        rr = by[c]
+        e: dict = {"n": len(rr)}
+        e["cost"] = {**_summ(samples[(c, None, "cost")]), "p_vs_reference": pref.get((c, None, "cost"))}
+        for m in MUSCLES:
+            mm: dict = {}
+            mm["rho"] = {**_summ(samples[(c, m, "rho")], 0.0),
+                         "p_vs_reference": pref.get((c, m, "rho"))}
+            mm["concordance"] = {**_summ(samples[(c, m, "concordance")], 0.5),
+                                 "p_vs_reference": pref.get((c, m, "concordance"))}
+            k = sum(1 for r in rr if _ordered(r["final"], m))
+            mm["ordered_share"] = st.wilson(k, len(rr))
+            for name, _, _ in EXTRA_METRICS:
+                mm[name] = {**_summ(samples[(c, m, name)]), "p_vs_reference": pref.get((c, m, name))}
+            e[m] = mm
+        e["gen0"] = {}
+        for m in MUSCLES:
+            vals = [_get(r["gen0"], m, "rho") for r in rr]
+            e["gen0"][m] = {"rho": {**_summ(vals, 0.0), "n": len(st.clean(vals))}}
+        res["conditions"][c] = e
+    # generation 0 pooled over every run: rho should centre on 0
+    checks: dict = {"gen0_rho": {}}
+    # runs of one seed under conditions that differ only in fitness share generation 0's
+    # population, and often its best: each distinct generation-0 genome counts once
+    seen, g0 = set(), []
+    for r in rows:
+        sha = ((r["gen0"] or {}).get("genome") or {}).get("genes_sha256")
+        key = sha if sha is not None else (r["condition"], r["seed"])
+        if key not in seen:
+            seen.add(key)
+            g0.append(r)
+    for m in MUSCLES:
+        vals = [_get(r["gen0"], m, "rho") for r in g0]
+        s = st.median_ci(vals)
+        lo, hi = s["ci95"]
+        checks["gen0_rho"][m] = {"median": s["median"], "ci95": s["ci95"], "n": s["n"],
+                                 "wilcoxon_p": st.wilcoxon_p(vals, 0.0),
+                                 "centred": (None if lo is None else bool(lo <= 0.0 <= hi))}
+    res["checks"] = checks
+    res["baselines"] = _baseline_rows(pathlib.Path(out), rs)
+    return res
+
+
+# ---------------------------------------------------------------------------
+# baselines
+# ---------------------------------------------------------------------------
+def _baseline_rows(out: pathlib.Path, rs) -> dict:
+    rows = {}
+    for name in rs.baselines:
+        p = out / "analysis" / "baselines" / f"{name}.json"
+        if not p.is_file():
+            rows[name] = None
+            continue
+        rec = json.loads(p.read_text(encoding="utf-8"))
+        a = rec.get("analysis") or {}
+        row: dict = {"cost": rec.get("cost"), "genome": rec.get("genome")}
+        for m in MUSCLES:
+            row[m] = {"rho": _get(a, m, "rho"), "rho_null_975": _get(a, m, "rho_null_975"),
+                      "concordance": _get(a, m, "concordance"), "ordered": _ordered(a, m)}
+            for nm, key, sub in EXTRA_METRICS:
+                row[m][nm] = _get(a, m, key, sub)
+        rows[name] = row
+    return rows
+
+
+def analyse_baselines(out, rs, analyze: Optional[Any] = None) -> None:
+    """Write each baseline's genome (``DIR/baselines/NAME.json``) and its metrics on the
+    probe (``DIR/analysis/baselines/NAME.json``), once; measured in the reference
+    condition's first run folder (its encoding, plant and task: ``cost`` is the
+    baseline's weighted cost on that task's episodes)."""
+    from neuroevo.study.run import _atomic_json, _trim, run_folder
+    out = pathlib.Path(out)
+    if not rs.baselines:
+        return
+    ref_dir = run_folder(out, rs.study.reference, rs.study.seeds[0])
+    if analyze is None:
+        try:
+            from neuroevo.analysis.analyze import analyze_run as analyze
+        except ImportError:  # HOOK: analyze has not landed
+            analyze = None
+    for name, b in rs.baselines.items():
+        target = out / "analysis" / "baselines" / f"{name}.json"
+        if target.is_file():
+            continue
+        gdir = out / "baselines"
+        gdir.mkdir(parents=True, exist_ok=True)
+        gfile = gdir / f"{name}.json"
+        rec: dict = {"name": name, "genome": str(gfile.relative_to(out)), "analysis": None,
+                     "cost": None}
+        if b["kind"] == "file":
+            gfile.write_bytes(pathlib.Path(b["ref"]).read_bytes())
+        else:
+            try:
+                from neuroevo.analysis.baselines import make_baseline
+            except ImportError:  # HOOK: baselines have not landed
+                _atomic_json(target, {**rec, "note": "neuroevo.analysis.baselines not available"})
+                continue
+            from genomes import io as gio
+            from neuroevo.config import resolve_encoding, resolve_plant
+            from neuroevo.runs.run import load_run_config
+            cfg = load_run_config(ref_dir)
+            genes = make_baseline(name, cfg)
+            gio.save_genome(gfile, resolve_encoding(cfg, resolve_plant(cfg)), genes,
+                            metadata={"baseline": name})
+        if analyze is not None:
+            a = _trim(analyze(ref_dir, genome_file=gfile, probe=rs.study.probe))
+            rec["analysis"] = a
+            rec["cost"] = a.get("task_cost") if a else None
+        _atomic_json(target, rec)
+
+
+# ---------------------------------------------------------------------------
+# files
+# ---------------------------------------------------------------------------
+def _fmt(x, nd: int = 3) -> str:
+    if x is None:
+        return "-"
+    if isinstance(x, bool):
+        return "yes" if x else "no"
+    if abs(x) != 0 and (abs(x) < 10 ** (-nd) or abs(x) >= 1e4):
+        return f"{x:.2e}"
+    return f"{x:.{nd}f}"
+
+
+def _mci(e: dict, nd: int = 3) -> str:
+    lo, hi = e["ci95"]
+    return f"{_fmt(e['median'], nd)} [{_fmt(lo, nd)}, {_fmt(hi, nd)}]"
+
+
+def _p(x) -> str:
+    return "-" if x is None else (f"{x:.3g}")
+
+
+def format_markdown(rep: dict) -> str:
+    """``study.md``: the tables of a report dict."""
+    L = [f"# Study {rep['study']}", "",
+         f"Probe `{rep['probe']}`; reference condition `{rep['reference']}`; seeds "
+         f"{rep['seeds']}; study hash `{rep['study_hash'][:12]}`."
+         + ("" if rep["complete"] else f" **Incomplete**: missing {', '.join(rep['missing'])}."),
+         "",
+         "Medians over seeds with 95 % bootstrap CIs; W p: one-sample Wilcoxon (rho against 0, "
+         "concordance against 0.5); U p: Mann-Whitney U against the reference, Holm-corrected; "
+         "ordered: share of seeds with rho above its permutation null's 97.5th percentile, "
+         "Wilson 95 % interval.", ""]
+    for m in MUSCLES:
+        L += [f"## {m}", "",
+              "| condition | n | final best cost | U p | rho | W p | U p | concordance | W p | U p "
+              "| ordered | gen-0 rho |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        for c, e in rep["conditions"].items():
+            r, k, o, g = e[m]["rho"], e[m]["concordance"], e[m]["ordered_share"], e["gen0"][m]["rho"]
+            L.append(f"| {c} | {e['n']} | {_mci(e['cost'], 4)} | {_p(e['cost']['p_vs_reference'])} "
+                     f"| {_mci(r)} | {_p(r['wilcoxon_p'])} | {_p(r['p_vs_reference'])} "
+                     f"| {_mci(k)} | {_p(k['wilcoxon_p'])} | {_p(k['p_vs_reference'])} "
+                     f"| {o['k']}/{o['n']} [{_fmt(o['ci95'][0], 2)}, {_fmt(o['ci95'][1], 2)}] "
+                     f"| {_mci(g)} |")
+        L.append("")
+        L += [f"### {m}: fibre-type shares, desensitization, steadiness (medians [95 % CI])", "",
+              "| condition | pulse share S | FR | FF | min C0 ratio S | FR | FF | force CV "
+              "| switches/s |", "|---|---|---|---|---|---|---|---|---|"]
+        for c, e in rep["conditions"].items():
+            mm = e[m]
+            L.append("| " + " | ".join([c] + [_mci(mm[n], 2) for n in (
+                "pulse_share_S", "pulse_share_FR", "pulse_share_FF", "min_c0_ratio_S",
+                "min_c0_ratio_FR", "min_c0_ratio_FF", "force_cv", "switches_per_s")]) + " |")
+        L.append("")
+    if rep.get("baselines"):
+        L += ["## Baselines (same probe)", "",
+              "| baseline | cost | m1 rho | m1 rho null 97.5 % | m1 concordance | m2 rho "
+              "| m2 concordance |", "|---|---|---|---|---|---|---|"]
+        for n, b in rep["baselines"].items():
+            if b is None:
+                L.append(f"| {n} | (not analysed) | | | | | |")
+                continue
+            L.append(f"| {n} | {_fmt(b['cost'], 4)} | {_fmt(b['muscle1']['rho'])} "
+                     f"| {_fmt(b['muscle1']['rho_null_975'])} | {_fmt(b['muscle1']['concordance'])} "
+                     f"| {_fmt(b['muscle2']['rho'])} | {_fmt(b['muscle2']['concordance'])} |")
+        L.append("")
+    L += ["## Check: generation 0's rho centres on 0 (all runs pooled)", ""]
+    for m, g in rep["checks"]["gen0_rho"].items():
+        L.append(f"- {m}: median {_fmt(g['median'])} [{_fmt(g['ci95'][0])}, {_fmt(g['ci95'][1])}] "
+                 f"over {g['n']} distinct generation-0 bests, Wilcoxon p {_p(g['wilcoxon_p'])}; CI contains 0: "
+                 f"{_fmt(g['centred']) if g['centred'] is not None else '-'}")
+    L.append("")
+    return "\n".join(L)
+
+
+def _csv_text(rows: list[dict]) -> str:
+    cols = ["condition", "seed", "generation", "cost"]
+    terms = sorted({t for r in rows for t in (r["terms"] or {})})
+    cols += [f"term_{t}" for t in terms]
+    per = ["rho", "rho_null_975", "concordance", "ordered"] + [n for n, _, _ in EXTRA_METRICS]
+    for m in MUSCLES:
+        cols += [f"{m}_{p}" for p in per]
+    cols += [f"gen0_{m}_rho" for m in MUSCLES]
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(cols)
+    for r in rows:
+        row = [r["condition"], r["seed"], r["generation"], repr(float(r["cost"]))]
+        row += [repr(float(r["terms"][t])) if t in (r["terms"] or {}) else "" for t in terms]
+        for m in MUSCLES:
+            f = r["final"]
+            vals = [_get(f, m, "rho"), _get(f, m, "rho_null_975"), _get(f, m, "concordance")]
+            row += ["" if v is None else repr(v) for v in vals]
+            row.append(int(_ordered(f, m)) if f else "")
+            for _, key, sub in EXTRA_METRICS:
+                v = _get(f, m, key, sub)
+                row.append("" if v is None else repr(v))
+        for m in MUSCLES:
+            v = _get(r["gen0"], m, "rho")
+            row.append("" if v is None else repr(v))
+        w.writerow(row)
+    return buf.getvalue()
+
+
+def _rho_series(run_dir: pathlib.Path, muscle: str) -> Optional[list]:
+    """``[(generation, rho)]`` of each generation's best from the run log, where it has them."""
+    try:
+        from neuroevo.runs import runlog
+        gens = runlog.read_generations(run_dir)
+    except Exception:  # noqa: BLE001 - no log, or one without recruitment records
+        return None
+    out = []
+    for g in gens:
+        rec = g.get("recruitment") or (g.get("best") or {}).get("recruitment")
+        v = _get(rec, muscle, "rho") if isinstance(rec, dict) else None
+        if rec is not None:
+            out.append((int(g["generation"]), v))
+    return out or None
+
+
+def _plots(out: pathlib.Path, rep: dict, rows: list[dict], rs) -> list[str]:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    pdir = out / "plots"
+    pdir.mkdir(exist_ok=True)
+    conds = list(rep["conditions"])
+    written = []
+    rng = np.random.default_rng(0)          # horizontal jitter of the strip plot only
+
+    def strip(ax, data, ylabel, title):
+        pos = np.arange(1, len(conds) + 1)
+        finite = [[v for v in d if v is not None] for d in data]
+        ax.boxplot([d if d else [np.nan] for d in finite], positions=pos, widths=0.5,
+                   showfliers=False)
+        for i, d in enumerate(finite):
+            ax.scatter(pos[i] + rng.uniform(-0.12, 0.12, len(d)), d, s=14, alpha=0.7, zorder=3)
+        ax.set_xticks(pos, conds, rotation=25, ha="right", fontsize=8)
+        ax.set_ylabel(ylabel)
+        ax.set_title(title, fontsize=10)
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
+    for ax, m in zip(axes, MUSCLES):
+        data = [[_get(r["final"], m, "rho") for r in rows if r["condition"] == c] for c in conds]
+        strip(ax, data, "rho (size vs threshold)", f"{m}: rho of the final best on the probe")
+        ax.axhline(0.0, color="0.5", lw=0.8)
+        q = [_get(r["final"], m, "rho_null_975") for r in rows]
+        q = [v for v in q if v is not None]
+        if q:
+            ax.axhline(q[0], color="C3", lw=0.8, ls="--", label="null 97.5 %")
+            ax.legend(fontsize=8, loc="lower right")
+        base = (rep.get("baselines") or {}).get("size-principle")
+        if base and base[m]["rho"] is not None:
+            ax.axhline(base[m]["rho"], color="C2", lw=0.8, ls=":", label="size-principle")
+            ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(pdir / "rho_by_condition.png", dpi=110)
+    plt.close(fig)
+    written.append("plots/rho_by_condition.png")
+
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    strip(ax, [[r["cost"] for r in rows if r["condition"] == c] for c in conds],
+          "final best cost (weighted, lower is better)", "cost by condition")
+    ax.set_yscale("log")
+    fig.tight_layout()
+    fig.savefig(pdir / "cost_by_condition.png", dpi=110)
+    plt.close(fig)
+    written.append("plots/cost_by_condition.png")
+
+    from neuroevo.study.run import run_folder
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
+    any_series = False
+    for ax, m in zip(axes, MUSCLES):
+        for i, c in enumerate(conds):
+            series = [s for s in (_rho_series(run_folder(out, c, seed), m) for seed in rs.study.seeds)
+                      if s]
+            if not series:
+                continue
+            any_series = True
+            n = min(len(s) for s in series)
+            arr = np.array([[np.nan if v is None else v for _, v in s[:n]] for s in series])
+            with np.errstate(all="ignore"):
+                import warnings
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    med = np.nanmedian(arr, axis=0)
+            ax.plot([g for g, _ in series[0][:n]], med, label=c, color=f"C{i}")
+        ax.axhline(0.0, color="0.5", lw=0.8)
+        ax.set_xlabel("generation")
+        ax.set_ylabel("median rho of the generation's best (over seeds)")
+        ax.set_title(m, fontsize=10)
+        if any_series:
+            ax.legend(fontsize=7)
+    if not any_series:
+        axes[0].text(0.5, 0.5, "the run logs hold no per-generation recruitment records",
+                     ha="center", va="center", transform=axes[0].transAxes, fontsize=8)
+    fig.tight_layout()
+    fig.savefig(pdir / "rho_over_generations.png", dpi=110)
+    plt.close(fig)
+    written.append("plots/rho_over_generations.png")
+    return written
+
+
+def write_report(out, plots: bool = True) -> dict:
+    """Build the report of the study folder ``out`` and write study.json/.csv/.md and plots."""
+    from neuroevo.runs.checkpoint import atomic_write_bytes
+    out = pathlib.Path(out)
+    rep = build_report(out)
+    rs, _, rows, _ = collect_runs(out)
+    atomic_write_bytes(out / "study.json",
+                       (json.dumps(rep, indent=1, allow_nan=False) + "\n").encode())
+    atomic_write_bytes(out / "study.csv", _csv_text(rows).encode())
+    atomic_write_bytes(out / "study.md", format_markdown(rep).encode())
+    if plots and rows:
+        _plots(out, rep, rows, rs)
+    return rep
