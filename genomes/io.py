@@ -126,10 +126,23 @@ def population_to_dict(encoding, genes, fitness=None, metadata=None) -> dict:
     return d
 
 
+def _umask() -> int:
+    """The process umask, read from /proc (setting it to read it would race other threads)."""
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    return 0o022
+
+
 def _write_atomic(path: Path, text: str) -> None:
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=str(path.parent or "."))
     try:
+        os.fchmod(fd, 0o666 & ~_umask())      # mkstemp makes 0600; a plain open would not
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(text)
             f.flush()

@@ -73,20 +73,42 @@ class CheckpointError(Exception):
 
 
 def atomic_write_bytes(path: pathlib.Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically: temp file in the folder, fsync, rename, fsync folder."""
+    """Write ``data`` to ``path`` atomically: temp file in the folder, fsync, rename, fsync folder.
+
+    On failure the temp file is removed and an ``OSError`` whose ``filename`` is
+    ``path`` is raised; ``path`` itself is untouched.
+    """
     path = pathlib.Path(path)
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
     try:
-        view = memoryview(data)
-        while view:
-            n = os.write(fd, view)
-            view = view[n:]
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-    os.replace(tmp, path)
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+    except OSError as exc:
+        raise OSError(exc.errno, exc.strerror, str(path)) from None
+    try:
+        try:
+            _write_all(fd, data)
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        os.replace(tmp, path)
+    except BaseException as exc:
+        # a failed (ENOSPC, EROFS...) or interrupted write leaves no temp file behind
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        if isinstance(exc, OSError):
+            raise OSError(exc.errno, exc.strerror, str(path)) from None
+        raise
     _fsync_dir(path.parent)
+
+
+def _write_all(fd: int, data: bytes) -> None:
+    """``os.write`` until all of ``data`` is written (the layer tests inject ENOSPC into)."""
+    view = memoryview(data)
+    while view:
+        n = os.write(fd, view)
+        view = view[n:]
 
 
 def _fsync_dir(folder: pathlib.Path) -> None:
@@ -160,6 +182,11 @@ def _prune(folder: pathlib.Path, keep: int) -> None:
     for gen, path in cks[:-keep] if keep > 0 else []:
         path.unlink(missing_ok=True)
         (folder / f"{_name(gen)}.npz").unlink(missing_ok=True)
+    # an npz whose JSON is gone (a kill between the two unlinks above, or between
+    # the npz and the JSON of a write): the JSON is the commit record, so it is dead
+    for npz in folder.glob("gen_*.npz"):
+        if not npz.with_suffix(".json").exists():
+            npz.unlink(missing_ok=True)
     # temp files of a write killed half-way
     for tmp in folder.glob(".gen_*.tmp*"):
         try:

@@ -210,12 +210,15 @@ class ReplayResult:
     index: int
     fitness: Any
     logged_fitness: Any
-    matches: bool
+    matches: bool | None
     genes_sha256: str
     n_episodes: int
     n_steps: int
     counts: dict = field(default_factory=dict)
     plots: list = field(default_factory=list)
+    #: one line when the replay could not be checked against the run log (or is not
+    #: the checkpoint's best), else None
+    note: str | None = None
 
     def summary(self) -> str:
         """A few lines for the command line."""
@@ -226,6 +229,10 @@ class ReplayResult:
                  f"  {self.n_episodes} episodes x {self.n_steps} steps, "
                  f"{sum(self.counts.values())} messages on {len(self.counts)} topics",
                  f"  fitness {self.fitness!r} (logged {self.logged_fitness!r}): {same}"]
+        if self.note and self.logged_fitness is None:      # the run's best, not in the log
+            same = ("not checked against the run log" if self.matches is None else
+                    "equal bit for bit to the checkpoint's score (the run log lacks its record)")
+            lines[-1] = f"  fitness {self.fitness!r}: {same}"
         if self.plots:
             lines.append(f"  plots: {len(self.plots)} PNGs in {Path(self.plots[0]).parent}")
         return "\n".join(lines)
@@ -257,30 +264,64 @@ def _individual_trace(trace: Any) -> Any:
 
 
 def _select_record(run_dir: Path, records: list[dict], generation: int | None) -> dict:
+    """The run-log record to replay: generation ``generation``'s best, or the run's best.
+
+    The run's best is the newest valid checkpoint's hall-of-fame best, never
+    another genome: its record is the first generation whose logged best has its
+    genes and score.  If the run log lacks that record (a truncated log), a record
+    is made from the checkpoint (its genes; ``fitness`` None; ``"note"`` saying why
+    the replay cannot be checked against the log; ``"checkpoint_score"``, the
+    weighted cost the checkpoint holds).  Without a valid checkpoint, the logged
+    best of lowest cost is taken, with a note saying so.
+    """
     from core.errors import UserError
 
-    if not records:
-        raise UserError(f"{run_dir}: the run log has no finished generation to replay")
     if generation is not None:
         for r in records:
             if r["generation"] == generation:
+                if r["best"].get("rebuilt"):
+                    raise UserError(
+                        f"--generation: the run log's record of generation {generation} of "
+                        f"{run_dir} was rebuilt from a checkpoint (the log had lost it): it holds "
+                        f"no genome of that generation's best to replay")
                 return r
+        if not records:
+            raise UserError(f"{run_dir}: the run log has no finished generation to replay")
         raise UserError(f"--generation: {generation} is not in the run log of {run_dir} "
                         f"(it holds generations {records[0]['generation']}..{records[-1]['generation']})")
-    # the run's best: the hall of fame's best genome of the newest checkpoint, as first logged
+    from neuroevo.runs import checkpoint as ck
     try:
-        from neuroevo.runs import checkpoint as ck
-        meta, _arrays, _p = ck.load_latest(run_dir, warn=lambda _m: None)
-        sha = meta.get("best_sha256")
-        for r in records:
-            if r["best"].get("genes_sha256") == sha:
-                return r
-    except Exception:  # noqa: BLE001 - no usable checkpoint: fall back to the run log
-        pass
-    scalar = [r for r in records if np.ndim(r["best"].get("score", r["best"]["fitness"])) == 0]
-    if len(scalar) == len(records):
-        return min(records, key=lambda r: (r["best"].get("score", r["best"]["fitness"]), r["generation"]))
-    return records[-1]
+        meta, arrays, path = ck.load_latest(run_dir, warn=lambda _m: None)
+    except UserError:
+        meta = None
+    logged = [r for r in records if not r["best"].get("rebuilt")]
+    if meta is None:
+        if not logged:
+            raise UserError(f"{run_dir}: no valid checkpoint and no logged best genome to replay")
+        scalar = [r for r in logged if np.ndim(r["best"].get("score", r["best"]["fitness"])) == 0]
+        pick = min(scalar, key=lambda r: (r["best"].get("score", r["best"]["fitness"]),
+                                          r["generation"])) if scalar else logged[-1]
+        return dict(pick, note=f"{run_dir} has no valid checkpoint: replayed the run log's "
+                               f"lowest-cost best (generation {pick['generation']}), which may not "
+                               f"be the run's best")
+    genes = np.asarray(arrays["hof_genes"][0], dtype=np.float64)
+    score = float(arrays["hof_score"][0])
+    from neuroevo.runs.runlog import genes_sha256
+    sha = genes_sha256(genes)
+    same = [r for r in logged if r["best"].get("genes_sha256") == sha]
+    exact = [r for r in same if _same_bits(r["best"].get("score", r["best"]["fitness"]), score)]
+    if exact or same:
+        return (exact or same)[0]
+    # not in the log: the generation it entered the hall of fame is in the checkpoint's logbook
+    born = [int(r["gen"]) for r in meta["state"].get("logbook", [])
+            if r.get("best_sha256") == sha and _same_bits(r.get("best_fitness"), score)]
+    gen = born[0] if born else int(meta["generation"])
+    return {"generation": gen, "checkpoint_score": score,
+            "best": {"genes": genes.tolist(), "genes_sha256": sha, "fitness": None, "index": 0},
+            "note": (f"cannot check the replay against the run log: it has no record of the run's "
+                     f"best genome ({ck.CKPT_DIR}/{path.name}, generation {gen}; the log was "
+                     f"truncated?); replayed it as individual 0 of generation {gen}, whose noise "
+                     f"may differ from the run's")}
 
 
 def _same_bits(a: Any, b: Any) -> bool:
@@ -342,6 +383,12 @@ def replay_run(run_dir: str | os.PathLike, generation: int | None = None,
     replayed = float(scores.score[0]) if cfg.fitness.mode == "weighted" else scores.fit[0].tolist()
     logged = best["fitness"]
     matches = _same_bits(replayed, logged)
+    note = rec.get("note")
+    if logged is None:                                  # the run's best, missing from the log
+        matches = True if _same_bits(float(scores.score[0]), rec["checkpoint_score"]) else None
+        if matches:
+            note = note.split("; replayed it")[0] + ("; its replayed weighted cost equals the "
+                                                     "checkpoint's bit for bit")
 
     from neuroevo.sim.tasks import make_task
     from plant import PlantParams
@@ -374,7 +421,7 @@ def replay_run(run_dir: str | os.PathLike, generation: int | None = None,
     return ReplayResult(path=out_path, generation=gen, index=index, fitness=replayed,
                         logged_fitness=logged, matches=matches, genes_sha256=sha,
                         n_episodes=episodes.n_episodes, n_steps=episodes.n_steps,
-                        counts=counts, plots=plots)
+                        counts=counts, plots=plots, note=note)
 
 
 def _has(src: Any, key: str) -> bool:

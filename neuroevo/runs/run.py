@@ -18,9 +18,13 @@ backend, checkpoint, output, name, description) or a different code version, nam
 """
 from __future__ import annotations
 
+import contextlib
+import copy
 import json
 import pathlib
+import signal
 import sys
+import threading
 import time
 from typing import Callable, Optional
 
@@ -33,9 +37,10 @@ from neuroevo.config import (ExperimentConfig, RESULT_NEUTRAL_KEYS, FITNESS_TERM
                              resolved_dict, validate_dict)
 from core.errors import UserError
 from neuroevo.evolution.loop import Evolution, GenerationResult, genome_sha256
+from neuroevo.runs.lock import run_lock
 
-__all__ = ["start_run", "resume_run", "inspect_run", "RunResult", "CONFIG_YAML",
-           "CONFIG_JSON", "BEST_GENOME", "load_run_config"]
+__all__ = ["start_run", "resume_run", "inspect_run", "RunResult", "RunInterrupted", "CONFIG_YAML",
+           "CONFIG_JSON", "BEST_GENOME", "load_run_config", "clean_leftovers"]
 
 CONFIG_YAML = "config.resolved.yaml"
 CONFIG_JSON = "config.resolved.json"
@@ -49,6 +54,131 @@ class RunResult:
         self.run_dir = run_dir
         self.evo = evo
         self.timings = timings
+
+
+class RunInterrupted(BaseException):
+    """A run stopped by SIGINT (Ctrl-C) or SIGTERM; ``str()`` is the one line to print.
+
+    ``exit_status``: 128 + signal number (130 for SIGINT, 143 for SIGTERM);
+    ``generation``: the last complete generation checkpointed (-1: none).
+    A ``BaseException`` (like ``KeyboardInterrupt``): no ``except Exception`` swallows it.
+    """
+
+    def __init__(self, signum: int, message: str, generation: int = -1):
+        super().__init__(message)
+        self.signum = int(signum)
+        self.exit_status = 128 + self.signum
+        self.generation = generation
+
+
+class _Stop(BaseException):
+    """Raised by the first SIGINT/SIGTERM (a BaseException, like KeyboardInterrupt)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _signame(signum: int) -> str:
+    try:
+        return signal.Signals(signum).name
+    except ValueError:  # pragma: no cover
+        return f"signal {signum}"
+
+
+class _Signals:
+    """SIGINT/SIGTERM handling while a run writes (main thread only; a no-op elsewhere).
+
+    The first signal raises :class:`_Stop` where the run is, unless it is inside
+    :meth:`protect` (writing a generation's log record or checkpoint): then it is
+    raised when that block ends, so a record or checkpoint is never cut in two.
+    A second signal aborts at once (``KeyboardInterrupt`` for SIGINT, else a
+    :class:`RunInterrupted`), without writing anything more.
+    """
+
+    def __init__(self):
+        self.received: Optional[int] = None
+        self.pending = False
+        self.critical = 0
+        self._old: dict = {}
+
+    def __enter__(self) -> "_Signals":
+        if threading.current_thread() is threading.main_thread():
+            for s in (signal.SIGINT, signal.SIGTERM):
+                self._old[s] = signal.signal(s, self._handler)
+        return self
+
+    def __exit__(self, et, ev, tb):
+        for s, h in self._old.items():
+            signal.signal(s, h)
+        self._old = {}
+        if isinstance(ev, _Stop):
+            raise RunInterrupted(ev.signum, f"interrupted by {_signame(ev.signum)} before the "
+                                 f"first generation completed: nothing checkpointed") from None
+        return False
+
+    def _handler(self, signum, frame):
+        if self.received is not None:
+            if signum == signal.SIGINT:
+                raise KeyboardInterrupt
+            raise RunInterrupted(signum, f"aborted by a second {_signame(signum)}: the newest "
+                                 "checkpoint on disk is the last one written")
+        self.received = signum
+        if self.critical:
+            self.pending = True
+            return
+        raise _Stop(signum)
+
+    @contextlib.contextmanager
+    def protect(self):
+        """A block the first signal does not cut (it is raised when the block ends)."""
+        self.critical += 1
+        try:
+            yield
+        finally:
+            self.critical -= 1
+        if self.pending and not self.critical:
+            self.pending = False
+            raise _Stop(self.received)
+
+
+def _write_error(exc: OSError, path) -> UserError:
+    """The one-line ``UserError`` of a failed write (``exc.filename`` if set, else ``path``)."""
+    where = exc.filename or path
+    return UserError(f"{where}: cannot write ({exc.strerror or exc})")
+
+
+#: Temp and orphan files a killed or failed writer can leave (globs, relative to the run folder).
+LEFTOVER_GLOBS = (".config.resolved.yaml.tmp*", ".config.resolved.json.tmp*",
+                  ".best_genome.json.*.tmp", "runlog.mcap.*.tmp", "replay.mcap.tmp",
+                  "checkpoints/.gen_*.tmp*")
+
+
+def clean_leftovers(run_dir) -> list[pathlib.Path]:
+    """Remove temp files of killed or failed writes and orphan ``gen_*.npz`` (no JSON).
+
+    Only call it holding the run lock (a live writer's temp files look the same).
+    Returns the removed paths.
+    """
+    run_dir = pathlib.Path(run_dir)
+    gone = []
+    for pattern in LEFTOVER_GLOBS:
+        for p in run_dir.glob(pattern):
+            try:
+                p.unlink()
+                gone.append(p)
+            except OSError:
+                pass
+    folder = run_dir / ck.CKPT_DIR
+    if folder.is_dir():
+        for npz in folder.glob("gen_*.npz"):
+            if not npz.with_suffix(".json").exists():
+                try:
+                    npz.unlink()
+                    gone.append(npz)
+                except OSError:
+                    pass
+    return gone
 
 
 # ---------------------------------------------------------------------------
@@ -145,23 +275,50 @@ def _progress(total: int, initial: int, enabled: Optional[bool]):
                 dynamic_ncols=True, file=sys.stderr)
 
 
+def _snapshot(evo: Evolution) -> tuple[int, dict, dict]:
+    """``(generation, state, arrays)``: a copy of the evolution's state, safe from later steps."""
+    state, arrays = evo.get_state()
+    state = dict(state)
+    logbook, timings = state.pop("logbook"), state.pop("timings")
+    state = copy.deepcopy(state)
+    state["logbook"], state["timings"] = list(logbook), list(timings)   # records are not mutated
+    return evo.generation, state, {k: np.array(v, copy=True) for k, v in arrays.items()}
+
+
 def _loop(run_dir: pathlib.Path, cfg: ExperimentConfig, evo: Evolution, backend, writer,
-          progress: Optional[bool], on_generation: Optional[Callable] = None) -> list[dict]:
+          progress: Optional[bool], on_generation: Optional[Callable] = None,
+          sig: Optional[_Signals] = None) -> list[dict]:
+    """Generations until ``cfg.generations``; log each, checkpoint every ``interval`` and the last.
+
+    On the first SIGINT/SIGTERM (``sig``) the last complete generation is
+    checkpointed (from a snapshot taken when it ended, since the generation
+    under way may have changed the state half-way) and :class:`RunInterrupted`
+    is raised.  A failed write raises ``UserError`` naming the file and the cause.
+    """
+    sig = sig if sig is not None else _Signals()
     timings = []
+    snap = None           # the last complete generation, when it has no checkpoint yet
     bar = _progress(cfg.generations, evo.generation + 1, progress)
     try:
         while evo.generation + 1 < cfg.generations:
             res = evo.step()
             g = res.generation
-            t0 = time.perf_counter()
-            if writer is not None:
-                stats, best = _log_messages(cfg, res)
-                writer.write_generation(g, stats, best)
-            t1 = time.perf_counter()
-            last = g + 1 == cfg.generations
-            if (g + 1) % cfg.checkpoint.interval == 0 or last:
-                write_state(run_dir, cfg, evo)
-            t2 = time.perf_counter()
+            with sig.protect():
+                t0 = time.perf_counter()
+                if writer is not None:
+                    stats, best = _log_messages(cfg, res)
+                    try:
+                        writer.write_generation(g, stats, best)
+                    except OSError as exc:
+                        raise _write_error(exc, writer.path) from None
+                t1 = time.perf_counter()
+                last = g + 1 == cfg.generations
+                if (g + 1) % cfg.checkpoint.interval == 0 or last:
+                    write_state(run_dir, cfg, evo)
+                    snap = None
+                else:
+                    snap = _snapshot(evo)
+                t2 = time.perf_counter()
             timing = dict(res.timing, log_s=t1 - t0, ckpt_s=t2 - t1)
             timings.append(timing)
             rec = res.record
@@ -170,28 +327,56 @@ def _loop(run_dir: pathlib.Path, cfg: ExperimentConfig, evo: Evolution, backend,
             bar.update(1)
             if on_generation is not None:
                 on_generation(res, timing)
+    except _Stop as stop:
+        bar.close()
+        with sig.protect():
+            if snap is not None:
+                gen, state, arrays = snap
+                write_state(run_dir, cfg, None, (gen, state, arrays))
+            else:
+                done = ck.list_checkpoints(run_dir)
+                gen = done[-1][0] if done else -1
+        name = _signame(stop.signum)
+        if gen < 0:
+            msg = f"interrupted by {name} before generation 0 completed: nothing checkpointed"
+        else:
+            msg = (f"interrupted by {name}: checkpoint of generation {gen} in "
+                   f"{run_dir / ck.CKPT_DIR}; continue with `neuroevo resume {run_dir}`")
+        raise RunInterrupted(stop.signum, msg, gen) from None
     finally:
         bar.close()
     return timings
 
 
-def write_state(run_dir: pathlib.Path, cfg: ExperimentConfig, evo: Evolution) -> pathlib.Path:
-    """Checkpoint the evolution's current state into ``run_dir/checkpoints``."""
-    state, arrays = evo.get_state()
+def write_state(run_dir: pathlib.Path, cfg: ExperimentConfig, evo: Optional[Evolution],
+                snap: Optional[tuple] = None) -> pathlib.Path:
+    """Checkpoint the evolution's current state (or ``snap`` of :func:`_snapshot`).
+
+    A failed write raises ``UserError`` naming the file and the cause; the
+    checkpoints written before stay intact and no temp file is left.
+    """
+    gen, state, arrays = snap if snap is not None else (evo.generation, *evo.get_state())
     meta = {"state": state, "config_hash": config_hash(cfg), "config": resolved_dict(cfg),
-            "code_version": ck.code_version(), "best_sha256": genome_sha256(evo.best_genes),
-            "best_fitness": evo.best_fitness}
+            "code_version": ck.code_version(), "best_sha256": genome_sha256(arrays["hof_genes"][0]),
+            "best_fitness": float(arrays["hof_score"][0])}
     meta["config"]["output"] = None
-    return ck.write_checkpoint(run_dir, evo.generation, meta, arrays, cfg.checkpoint.keep)
+    try:
+        return ck.write_checkpoint(run_dir, gen, meta, arrays, cfg.checkpoint.keep)
+    except OSError as exc:
+        raise _write_error(exc, run_dir / ck.CKPT_DIR) from None
 
 
 def _write_best(run_dir: pathlib.Path, encoding, evo: Evolution) -> None:
     """``best_genome.json``: the hall of fame's best, a ``genomes.io`` single-genome file."""
     from genomes import io as gio
-    gio.save_genome(run_dir / BEST_GENOME, encoding, evo.best_genes,
-                    fitness=[evo.best_fitness],
-                    metadata={"generation": evo.generation, "sha256": genome_sha256(evo.best_genes),
-                              "fitness": "weighted cost (lower is better)"})
+    try:
+        gio.save_genome(run_dir / BEST_GENOME, encoding, evo.best_genes,
+                        fitness=[evo.best_fitness],
+                        metadata={"generation": evo.generation,
+                                  "sha256": genome_sha256(evo.best_genes),
+                                  "fitness": "weighted cost (lower is better)"})
+    except OSError as exc:
+        raise _write_error(exc, run_dir / BEST_GENOME) from None
 
 
 def _initial_genomes(cfg: ExperimentConfig, encoding):
@@ -214,24 +399,84 @@ def _initial_genomes(cfg: ExperimentConfig, encoding):
     return np.ascontiguousarray(genes, dtype=np.float64)
 
 
-def _finish(run_dir, cfg, encoding, evo, backend, writer, progress, on_generation) -> "RunResult":
-    """Run the generation loop to the end, always closing the log and the backend."""
+def _finish(run_dir, cfg, encoding, evo, backend, writer, progress, on_generation,
+            sig=None) -> "RunResult":
+    """Run the generation loop to the end, always closing the log (footer) and the backend."""
     try:
-        timings = _loop(run_dir, cfg, evo, backend, writer, progress, on_generation)
-    finally:
+        timings = _loop(run_dir, cfg, evo, backend, writer, progress, on_generation, sig)
+    except BaseException:
+        try:
+            if writer is not None:
+                writer.close()
+        except OSError:
+            pass            # e.g. the disk is still full: the first error is the one to report
+        finally:
+            backend.close()
+        raise
+    try:
         if writer is not None:
             writer.close()
+    except OSError as exc:
+        raise _write_error(exc, writer.path) from None
+    finally:
         backend.close()
     _write_best(run_dir, encoding, evo)
     return RunResult(run_dir, evo, timings)
 
 
-def _writer(run_dir: pathlib.Path, cfg: ExperimentConfig, resume: bool, keep_up_to=None):
+def _writer(run_dir: pathlib.Path, cfg: ExperimentConfig, resume: bool, keep_up_to=None,
+            rebuild=None):
     from neuroevo.runs import runlog
     d = resolved_dict(cfg)
     d["output"] = None
-    return runlog.RunLogWriter(runlog.runlog_path(run_dir), d, resume=resume,
-                               keep_up_to=keep_up_to)
+    path = runlog.runlog_path(run_dir)
+    try:
+        return runlog.RunLogWriter(path, d, resume=resume, keep_up_to=keep_up_to, rebuild=rebuild)
+    except OSError as exc:
+        raise _write_error(exc, path) from None
+
+
+def _rebuild_from(meta: dict, cfg: ExperimentConfig, arrays: dict) -> Callable:
+    """``rebuild(g) -> (stats, best)`` of generation ``g`` from a checkpoint's logbook.
+
+    The stats message equals the one the run wrote (the logbook record and the
+    generation's ``eval_s`` timing are both in the checkpoint).  The generation's
+    own best individual is not in a checkpoint, so the best message is marked
+    ``"rebuilt": true`` and holds the hall of fame's best as of that generation
+    (``fitness``: its weighted cost), with its genes only if the checkpoint's hall
+    of fame still has them (else ``genes`` is empty): ``replay`` refuses such a record.
+    """
+    state = meta["state"]
+    records = {int(r["gen"]): r for r in state["logbook"]}
+    timings = {int(t["gen"]): t for t in state.get("timings", []) if "gen" in t}
+    hof = {genome_sha256(row): row for row in np.asarray(arrays["hof_genes"], dtype=np.float64)}
+
+    def rebuild(g: int):
+        rec = records.get(int(g))
+        if rec is None:
+            return None
+        stats = {
+            "terms": {t: rec[t] for t in FITNESS_TERMS},
+            "fitness": rec["fitness"],
+            "diversity": rec["diversity"],
+            "eval_time_s": float(timings.get(int(g), {}).get("eval_s", float("nan"))),
+            "evaluations": rec["evaluations"],
+            "nevals": rec["nevals"],
+            "diverged": rec["diverged"],
+            "best_fitness": rec["best_fitness"],
+            "best_sha256": rec["best_sha256"],
+        }
+        genes = hof.get(rec["best_sha256"], np.zeros(0))
+        best = {"fitness": rec["best_fitness"], "score": rec["best_fitness"], "genes": genes,
+                "metrics": {}, "rebuilt": True, "hall_of_fame_sha256": rec["best_sha256"],
+                "note": "rebuilt from a checkpoint after the run log lost this generation: "
+                        "the hall of fame's best as of this generation, not the generation's own best"}
+        return stats, best
+    return rebuild
+
+
+def _warn(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
 
 
 def _bounds(encoding):
@@ -245,38 +490,49 @@ def _bounds(encoding):
 def start_run(cfg: ExperimentConfig, run_dir=None, *, progress: Optional[bool] = None,
               encoding=None, evaluator=None, log: bool = True,
               on_generation: Optional[Callable] = None) -> RunResult:
-    """Start a new run of ``cfg`` in ``run_dir`` (default ``cfg.run_dir``)."""
+    """Start a new run of ``cfg`` in ``run_dir`` (default ``cfg.run_dir``).
+
+    Holds the run folder's lock (:func:`neuroevo.runs.lock.run_lock`) throughout;
+    SIGINT/SIGTERM checkpoint the last complete generation and raise
+    :class:`RunInterrupted`.
+    """
     run_dir = pathlib.Path(run_dir if run_dir is not None else cfg.run_dir)
+    _refuse_existing(run_dir)
+    if run_dir.exists() and not run_dir.is_dir():
+        raise UserError(f"{run_dir}: exists and is not a folder")
+    encoding, spec = _prepare(cfg, encoding)
+    initial = _initial_genomes(cfg, encoding)
+    with run_lock(run_dir), _Signals() as sig:
+        _refuse_existing(run_dir)          # again, now that no other writer can be under way
+        clean_leftovers(run_dir)
+        return _fresh_in(run_dir, cfg, progress, encoding, spec, initial, evaluator, log,
+                         on_generation, sig)
+
+
+def _refuse_existing(run_dir: pathlib.Path) -> None:
     if ck.list_checkpoints(run_dir) or (run_dir / CONFIG_YAML).exists():
         raise UserError(f"{run_dir}: already holds a run (continue it with `neuroevo resume "
                         f"{run_dir}`, or choose another --out)")
-    if run_dir.exists() and not run_dir.is_dir():
-        raise UserError(f"{run_dir}: exists and is not a folder")
-    return _fresh_in(run_dir, cfg, progress, encoding, evaluator, log, on_generation,
-                     resume_log=False)
 
 
-def _fresh_in(run_dir, cfg, progress, encoding, evaluator, log, on_generation,
-              resume_log=True) -> RunResult:
-    """Run ``cfg`` from generation 0 in ``run_dir`` (a log already there is emptied)."""
+def _fresh_in(run_dir, cfg, progress, encoding, spec, initial, evaluator, log, on_generation,
+              sig) -> RunResult:
+    """Run ``cfg`` from generation 0 in ``run_dir`` (locked; a log already there is replaced)."""
     import neuroevo.backends as backends
-    encoding, spec = _prepare(cfg, encoding)
-    initial = _initial_genomes(cfg, encoding)
     backend = backends.make_backend(cfg.backend, spec, evaluator=evaluator)
     try:
-        run_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
+        try:
+            _save_config(run_dir, cfg)
+        except OSError as exc:
+            raise _write_error(exc, run_dir / CONFIG_YAML) from None
+        lower, upper = _bounds(encoding)
+        evo = Evolution(cfg, lower, upper, encoding.random_genomes, backend.evaluate,
+                        initial_genes=initial)
+        writer = _writer(run_dir, cfg, resume=False) if log else None
+    except BaseException:
         backend.close()
-        raise UserError(f"{run_dir}: cannot create the run folder ({exc.strerror})") from None
-    _save_config(run_dir, cfg)
-    lower, upper = _bounds(encoding)
-    evo = Evolution(cfg, lower, upper, encoding.random_genomes, backend.evaluate,
-                    initial_genes=initial)
-    writer = None
-    if log:
-        writer = _writer(run_dir, cfg, resume=True, keep_up_to=-1) if resume_log \
-            else _writer(run_dir, cfg, resume=False)
-    return _finish(run_dir, cfg, encoding, evo, backend, writer, progress, on_generation)
+        raise
+    return _finish(run_dir, cfg, encoding, evo, backend, writer, progress, on_generation, sig)
 
 
 def _diff(a, b, prefix="") -> list[str]:
@@ -328,9 +584,13 @@ def resume_run(run_dir, *, generations: Optional[int] = None, force: bool = Fals
     """Continue the run in ``run_dir`` from its newest valid checkpoint to ``generations``.
 
     ``backend``: a ``backend`` section (dict) replacing the run's (results do not
-    depend on it), e.g. ``{"name": "dask", "workers": 2}``.
+    depend on it), e.g. ``{"name": "dask", "workers": 2}``.  Holds the run lock
+    throughout and removes the temp files a killed run left.  Generations the run
+    log lost (truncated, 0-byte or corrupt ``runlog.mcap``) are written again from
+    the checkpoint's logbook, with a warning (see :func:`_rebuild_from`).
     """
     run_dir = pathlib.Path(run_dir)
+    warn = warn or _warn
     cfg = load_run_config(run_dir)
     if generations is not None:
         if generations < 1:
@@ -340,35 +600,56 @@ def resume_run(run_dir, *, generations: Optional[int] = None, force: bool = Fals
         d = resolved_dict(cfg)
         d["backend"] = backend
         cfg = validate_dict(d, "--backend")
-    if not ck.list_checkpoints(run_dir):
-        # stopped before its first checkpoint: everything is deterministic, so starting
-        # again from generation 0 is the exact continuation
-        print(f"warning: {run_dir} has no checkpoint yet; running it from generation 0",
-              file=sys.stderr)
-        return _fresh_in(run_dir, cfg, progress, encoding, evaluator, log, on_generation)
-    meta, arrays, path = ck.load_latest(run_dir, warn=warn)
-    problems = check_compatible(meta, cfg, force)
-    for p in problems:
-        print(f"warning: {p} (resuming anyway: --force)", file=sys.stderr)
-    done = int(meta["generation"]) + 1
-    if done > cfg.generations:
-        raise UserError(f"{run_dir}: the checkpoint already holds {done} generations, "
-                        f"more than --generations {cfg.generations}")
-    encoding, backend = _build(cfg, encoding, evaluator)
-    lower, upper = _bounds(encoding)
-    evo = Evolution(cfg, lower, upper, encoding.random_genomes, backend.evaluate)
-    try:
-        evo.set_state(meta["state"], arrays)
-    except (KeyError, ValueError, TypeError) as exc:
-        backend.close()
-        raise UserError(f"{path}: checkpoint does not fit this run ({exc})") from None
-    if evo.hof_genes.shape[1:] != lower.shape:
-        backend.close()
-        raise UserError(f"{path}: checkpoint genomes have {evo.hof_genes.shape[1]} genes, "
-                        f"the encoding has {lower.shape[0]}")
-    _save_config(run_dir, cfg)
-    writer = _writer(run_dir, cfg, resume=True, keep_up_to=evo.generation) if log else None
-    return _finish(run_dir, cfg, encoding, evo, backend, writer, progress, on_generation)
+    with run_lock(run_dir), _Signals() as sig:
+        clean_leftovers(run_dir)
+        if not ck.list_checkpoints(run_dir):
+            # stopped before its first checkpoint: everything is deterministic, so starting
+            # again from generation 0 is the exact continuation
+            warn(f"warning: {run_dir} has no checkpoint yet; running it from generation 0")
+            enc, spec = _prepare(cfg, encoding)
+            initial = _initial_genomes(cfg, enc)
+            return _fresh_in(run_dir, cfg, progress, enc, spec, initial, evaluator, log,
+                             on_generation, sig)
+        meta, arrays, path = ck.load_latest(run_dir, warn=warn)
+        problems = check_compatible(meta, cfg, force)
+        for p in problems:
+            warn(f"warning: {p} (resuming anyway: --force)")
+        done = int(meta["generation"]) + 1
+        if done > cfg.generations:
+            raise UserError(f"{run_dir}: the checkpoint already holds {done} generations, "
+                            f"more than --generations {cfg.generations}")
+        encoding, backend = _build(cfg, encoding, evaluator)
+        try:
+            lower, upper = _bounds(encoding)
+            evo = Evolution(cfg, lower, upper, encoding.random_genomes, backend.evaluate)
+            try:
+                evo.set_state(meta["state"], arrays)
+            except (KeyError, ValueError, TypeError) as exc:
+                raise UserError(f"{path}: checkpoint does not fit this run ({exc})") from None
+            if evo.hof_genes.shape[1:] != lower.shape:
+                raise UserError(f"{path}: checkpoint genomes have {evo.hof_genes.shape[1]} "
+                                f"genes, the encoding has {lower.shape[0]}")
+            try:
+                _save_config(run_dir, cfg)
+            except OSError as exc:
+                raise _write_error(exc, run_dir / CONFIG_YAML) from None
+            writer = None
+            if log:
+                writer = _writer(run_dir, cfg, resume=True, keep_up_to=evo.generation,
+                                 rebuild=_rebuild_from(meta, cfg, arrays))
+                if writer.problem:
+                    warn(f"warning: {writer.path}: {writer.problem}; rebuilding it from "
+                         f"{ck.CKPT_DIR}/{path.name}")
+                if writer.rebuilt:
+                    r = writer.rebuilt
+                    span = f"{r[0]}-{r[-1]}" if len(r) > 1 else f"{r[0]}"
+                    warn(f"warning: {writer.path}: generation{'s' if len(r) > 1 else ''} {span} "
+                         f"missing from the run log; written again from {ck.CKPT_DIR}/"
+                         f"{path.name} (statistics exact, best genome: the hall of fame's)")
+        except BaseException:
+            backend.close()
+            raise
+        return _finish(run_dir, cfg, encoding, evo, backend, writer, progress, on_generation, sig)
 
 
 def inspect_run(run_dir, warn: Optional[Callable[[str], None]] = None) -> dict:

@@ -63,7 +63,7 @@ import os
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 import jsonschema
 import numpy as np
@@ -308,40 +308,64 @@ class RunLogWriter:
     """
 
     def __init__(self, path: str | os.PathLike, resolved_config: Mapping[str, Any],
-                 resume: bool = False, keep_up_to: int | None = None) -> None:
+                 resume: bool = False, keep_up_to: int | None = None,
+                 rebuild: Callable[[int], tuple[Mapping, Mapping] | None] | None = None) -> None:
         p = Path(path)
         self.path = runlog_path(p) if p.is_dir() else p
         self.config = to_jsonable(dict(resolved_config))
         self.last_generation: int | None = None
+        #: why the old log could not be read at all (it was rebuilt), or None
+        self.problem: str | None = None
+        #: generations written again by ``rebuild`` (missing from the old log), ascending
+        self.rebuilt: list[int] = []
         self.path.parent.mkdir(parents=True, exist_ok=True)
         old: McapContents | None = None
         kept: list[dict] = []
         if resume and self.path.exists():
             try:
                 old = read_json_mcap(self.path)
-            except ValueError as exc:
-                raise UserError(f"{self.path}: cannot resume the run log: {exc}") from None
-            kept = [g for g in _generations_from(old)
-                    if keep_up_to is None or g["generation"] <= keep_up_to]
+            except (ValueError, OSError) as exc:
+                if rebuild is None:
+                    raise UserError(f"{self.path}: cannot resume the run log: {exc}") from None
+                self.problem = f"unreadable ({exc})"
+                old = None
+            if old is not None:
+                kept = [g for g in _generations_from(old)
+                        if keep_up_to is None or g["generation"] <= keep_up_to]
+        fill: dict[int, tuple[dict, dict]] = {}
+        if resume and rebuild is not None and keep_up_to is not None:
+            have = {g["generation"] for g in kept}
+            for g in range(int(keep_up_to) + 1):
+                if g not in have:
+                    got = rebuild(g)
+                    if got is not None:
+                        fill[g] = (_normalise_stats(g, got[0]), _normalise_best(g, got[1]))
+        self.rebuilt = sorted(fill)
         fd, tmp = tempfile.mkstemp(prefix=self.path.name + ".", suffix=".tmp",
                                    dir=self.path.parent)
         _chmod_default(fd)
         fh = os.fdopen(fd, "wb")
         try:
             self._w = JsonMcapWriter(fh, chunk_size=64 << 20)
-            self._start(old, {g["generation"] for g in kept})
+            self._start(old, {g["generation"] for g in kept}, fill)
             self._w.flush(fsync=True)
             os.replace(tmp, self.path)  # the open handle follows the rename
-        except BaseException:
-            fh.close()
+        except BaseException as exc:
+            try:
+                fh.close()
+            except OSError:
+                pass        # flushing the buffer fails again (e.g. ENOSPC): the unlink matters
             if os.path.exists(tmp):
                 os.unlink(tmp)
+            if isinstance(exc, OSError) and not exc.filename:
+                raise OSError(exc.errno, exc.strerror, str(self.path)) from None
             raise
         self._fh = fh
         _fsync_dir(self.path.parent)
-        self.last_generation = max((g["generation"] for g in kept), default=None)
+        self.last_generation = max([g["generation"] for g in kept] + self.rebuilt, default=None)
 
-    def _start(self, old: McapContents | None, kept: set[int]) -> None:
+    def _start(self, old: McapContents | None, kept: set[int],
+               fill: Mapping[int, tuple[dict, dict]] | None = None) -> None:
         w = self._w
         w.add_metadata("runlog", {"format": FORMAT_NAME, "version": FORMAT_VERSION})
         w.add_metadata("config", flatten_config(self.config))
@@ -350,10 +374,19 @@ class RunLogWriter:
                                     allow_nan=False).encode("utf-8"))
         w.add_channel(TOPIC_STATS, STATS_SCHEMA)
         w.add_channel(TOPIC_BEST, BEST_SCHEMA)
+        out = []        # (generation, order, writer call) in generation order
         if old is not None:
-            for m in old.messages:
-                if m.topic in (TOPIC_STATS, TOPIC_BEST) and _msg_generation(m) in kept:
-                    w.write_raw(m.topic, m.raw, m.log_time, m.publish_time)
+            for i, m in enumerate(old.messages):
+                g = _msg_generation(m)
+                if m.topic in (TOPIC_STATS, TOPIC_BEST) and g in kept:
+                    out.append((g, i, lambda m=m: w.write_raw(m.topic, m.raw, m.log_time,
+                                                              m.publish_time)))
+        for g, (s, b) in (fill or {}).items():
+            t = g * NS_PER_GENERATION
+            out.append((g, -2, lambda s=s, t=t: w.write(TOPIC_STATS, s, t)))
+            out.append((g, -1, lambda b=b, t=t: w.write(TOPIC_BEST, b, t)))
+        for _g, _i, write in sorted(out, key=lambda x: (x[0], x[1])):
+            write()
 
     def write_generation(self, gen: int, stats: Mapping[str, Any], best: Mapping[str, Any]) -> None:
         """Log generation ``gen``: ``stats`` with keys ``terms`` ({term: {min, mean,
@@ -368,18 +401,32 @@ class RunLogWriter:
         s = _normalise_stats(gen, stats)
         b = _normalise_best(gen, best)
         t = gen * NS_PER_GENERATION
-        self._w.write(TOPIC_STATS, s, t)
-        self._w.write(TOPIC_BEST, b, t)
-        self._w.flush(fsync=True)
+        try:
+            self._w.write(TOPIC_STATS, s, t)
+            self._w.write(TOPIC_BEST, b, t)
+            self._w.flush(fsync=True)
+        except OSError as exc:
+            raise OSError(exc.errno, exc.strerror, str(self.path)) from None
         self.last_generation = gen
 
     def close(self) -> None:
-        """Write the summary and footer and close the file (idempotent)."""
+        """Write the summary and footer and close the file (idempotent).
+
+        The file is closed even if writing the footer fails (the error, an
+        ``OSError`` naming the log, is raised after); the generations flushed
+        before stay readable."""
         if self._fh.closed:
             return
-        self._w.finish()
-        self._fh.flush()
-        os.fsync(self._fh.fileno())
+        try:
+            self._w.finish()
+            self._fh.flush()
+            os.fsync(self._fh.fileno())
+        except OSError as exc:
+            try:
+                self._fh.close()
+            except OSError:
+                pass
+            raise OSError(exc.errno, exc.strerror, str(self.path)) from None
         self._fh.close()
 
     finish = close
