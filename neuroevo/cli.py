@@ -15,8 +15,10 @@ Subcommands (``neuroevo SUBCOMMAND --help`` for each)::
     demo [--out RUN_DIR] [--generations N]
 
 Exit status: 0 success; 2 user error (bad or missing file, bad key, type or
-range, unknown name, refused resume): one line on stderr, no traceback;
-1 anything else (an internal error, with its traceback); 130 interrupted.
+range, unknown name, refused resume, run folder in use, disk full): one line on
+stderr, no traceback; 1 anything else (an internal error, with its traceback);
+130 / 143 interrupted by SIGINT / SIGTERM (run and resume first checkpoint the
+last complete generation and say so in one line).
 """
 from __future__ import annotations
 
@@ -31,6 +33,10 @@ import yaml
 from core.errors import UserError
 
 __all__ = ["main", "build_parser"]
+
+
+#: The --set example of the help (tests run it on experiments/demo.yaml).
+SET_EXAMPLE = "--set population=8 --set task.duration_s=2.0"
 
 
 class _Parser(argparse.ArgumentParser):
@@ -130,6 +136,8 @@ def cmd_replay(args) -> int:
     if result is not None:
         desc = getattr(result, "summary", None)
         print(desc() if callable(desc) else f"replay: {getattr(result, 'path', result)}")
+        if getattr(result, "note", None):
+            print(f"warning: {result.note}", file=sys.stderr)
         if getattr(result, "matches", True) is False:
             print(f"error: replayed fitness {result.fitness!r} differs from the logged "
                   f"{result.logged_fitness!r}", file=sys.stderr)
@@ -263,7 +271,7 @@ def build_parser() -> argparse.ArgumentParser:
     def set_flag(sp):
         sp.add_argument("--set", action="append", metavar="KEY=VALUE",
                         help="override a key of the experiment (dotted path, YAML value), "
-                             "e.g. --set population=8 --set task.duration_s=0.5; repeatable")
+                             f"e.g. {SET_EXAMPLE}; repeatable")
 
     r = sub.add_parser("run", help="start a run of an experiment")
     r.add_argument("experiment", metavar="EXPERIMENT.yaml")
@@ -340,10 +348,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Entry point of the ``neuroevo`` console script; returns the exit status."""
+    from neuroevo.runs.run import RunInterrupted
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, extra = parser.parse_known_args(argv)
+    if extra:   # reported by the subcommand's parser: "neuroevo resume: unrecognized ..."
+        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+        sub.choices[args.cmd].error(f"unrecognized arguments: {' '.join(extra)}")
     try:
         return int(args.func(args) or 0)
+    except RunInterrupted as exc:
+        print(f"{exc}", file=sys.stderr, flush=True)
+        return exc.exit_status
     except UserError as exc:
         msg = " ".join(str(exc).split("\n")).strip()
         print(f"error: {msg}", file=sys.stderr, flush=True)
