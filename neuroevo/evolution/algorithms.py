@@ -33,6 +33,13 @@ variation (varAnd / varOr with the named operators) is
 ``operators.NumpyVariation`` on the gene array, drawing from a Generator keyed
 ``SeedSequence([seed, VARY_STREAM, generation])``.
 
+Construction: plain arguments, as evosax's strategies take them, e.g.
+``GA(lower, upper, random_genomes, population=40, seed=0, cxpb=0.7)``; operators
+are ``neuroevo.config.algorithms`` models or plain dicts
+(``mutation={"name": "gaussian", "sigma": 0.1}``); every default is the
+experiment schema's.  ``ALGORITHMS[name].from_config(cfg, ...)`` (or
+:func:`make_algorithm`) builds one from an ``ExperimentConfig``.
+
 Random streams: numpy Generators keyed by ``SeedSequence([seed, STREAM, ...])``
 (stateless: nothing to save); DEAP's draws come from the loop's Python random
 state (``operators.PyRandom``), which the caller makes global around
@@ -40,46 +47,112 @@ state (``operators.PyRandom``), which the caller makes global around
 """
 from __future__ import annotations
 
+from typing import Any, Callable, Optional
+
 import numpy as np
 from deap import cma, tools
+from pydantic import TypeAdapter
 
+from neuroevo.config.algorithms import (CMAESConfig, CrossoverConfig, GAConfig,
+                                        MuPlusLambdaConfig, MutationConfig, NSGA2Config,
+                                        SelectionConfig)
+from neuroevo.evolution.fitness import n_objectives
 from neuroevo.evolution.operators import (Individual, NumpyVariation, Variation, clone, fits_of,
-                                fitness_handles, genes_of, make_individuals)
+                                          fitness_handles, genes_of, make_individuals)
 
-__all__ = ["make_algorithm", "ALGORITHMS", "INIT_STREAM", "CMA_STREAM"]
+__all__ = ["make_algorithm", "ALGORITHMS", "GA", "MuPlusLambda", "CMAES", "NSGA2",
+           "INIT_STREAM", "CMA_STREAM", "VARY_STREAM"]
 
 INIT_STREAM = 0x1A17_0001   #: SeedSequence tag of the initial population
 CMA_STREAM = 0x0C3A_0002    #: SeedSequence tag of CMA-ES samples
 VARY_STREAM = 0x7A21_0003   #: SeedSequence tag of ``engine: numpy`` variation
+
+#: ``random_genomes(rng, n) -> (n, n_genes)`` float64 genes inside the bounds.
+RandomGenomes = Callable[[np.random.Generator, int], np.ndarray]
 
 
 def _rng(seed: int, *key: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([int(seed), *map(int, key)]))
 
 
-class _Base:
-    """Common state: the current population arrays."""
-    name = "base"
+def _default(model, field: str):
+    """The experiment schema's default of ``model.field`` (one source for the defaults)."""
+    f = model.model_fields[field]
+    return f.default_factory() if f.default_factory is not None else f.default
 
-    def __init__(self, cfg, lower, upper, random_genomes, n_obj: int):
-        self.cfg = cfg
-        self.alg = cfg.algorithm
+
+_OPERATORS = {"selection": TypeAdapter(SelectionConfig),
+              "crossover": TypeAdapter(CrossoverConfig),
+              "mutation": TypeAdapter(MutationConfig)}
+
+
+def _operator(kind: str, op):
+    """An operator config model from a model or a plain dict ``{"name": ..., ...}``."""
+    return _OPERATORS[kind].validate_python(op) if isinstance(op, dict) else op
+
+
+def _engine(engine: str) -> str:
+    if engine not in ("deap", "numpy"):
+        raise ValueError(f"engine: expected 'deap' or 'numpy', got {engine!r}")
+    return engine
+
+
+class _Base:
+    """Common state: the current population arrays.
+
+    Args:
+        lower, upper: ``(n_genes,)`` gene bounds (every upper > its lower).
+        random_genomes: ``random_genomes(rng, n) -> (n, n_genes)`` (the encoding's).
+        population: individuals per generation (CMA-ES: samples; mu+lambda: mu).
+        seed: master seed of the numpy streams (``SeedSequence([seed, STREAM, ...])``).
+        n_obj: objectives (1: the weighted cost).
+        seed_genes: ``(k, n_genes)`` genomes that replace the first k initial rows.
+    """
+    name = "base"
+    #: the ``algorithm:`` schema model of this algorithm (``neuroevo.config.algorithms``)
+    Config: type = None
+    #: True if it needs ``fitness.mode: multiobjective`` (a vector of objectives)
+    multiobjective = False
+
+    def __init__(self, lower, upper, random_genomes: RandomGenomes, *, population: int,
+                 seed: int = 0, n_obj: int = 1, seed_genes: Optional[np.ndarray] = None):
         self.lower = np.asarray(lower, dtype=np.float64)
         self.upper = np.asarray(upper, dtype=np.float64)
         self.n_genes = self.lower.shape[0]
         self.random_genomes = random_genomes
-        self.n_obj = n_obj
-        self.n = cfg.population
+        if int(population) < 2:
+            raise ValueError(f"population: must be >= 2, got {population}")
+        if int(n_obj) < 1:
+            raise ValueError(f"n_obj: must be >= 1, got {n_obj}")
+        self.n = int(population)
+        self.seed = int(seed)
+        self.n_obj = int(n_obj)
         self.genes = np.zeros((0, self.n_genes))
-        self.fit = np.zeros((0, n_obj))
+        self.fit = np.zeros((0, self.n_obj))
         self.score = np.zeros(0)
         self.terms = np.zeros((0, 0))
         self.diverged = np.zeros(0, dtype=np.int64)
         #: optional ``(k, n_genes)`` genomes that replace the first k initial rows
-        self.seed_genes = None
+        self.seed_genes = seed_genes
+
+    @classmethod
+    def _config_args(cls, alg) -> dict:
+        """Constructor arguments of the ``algorithm:`` section ``alg`` (one subclass's model)."""
+        raise NotImplementedError
+
+    @classmethod
+    def from_config(cls, cfg, lower, upper, random_genomes: RandomGenomes,
+                    seed_genes: Optional[np.ndarray] = None):
+        """The algorithm of an ``ExperimentConfig`` (``cfg.algorithm.name`` must be ``cls.name``)."""
+        if not isinstance(cfg.algorithm, cls.Config):
+            raise ValueError(f"{cls.__name__}.from_config: the config's algorithm is "
+                             f"{cfg.algorithm.name!r}, not {cls.name!r}")
+        return cls(lower, upper, random_genomes, population=cfg.population, seed=cfg.seed,
+                   n_obj=n_objectives(cfg.fitness), seed_genes=seed_genes,
+                   **cls._config_args(cfg.algorithm))
 
     def _initial(self) -> np.ndarray:
-        g = self.random_genomes(_rng(self.cfg.seed, INIT_STREAM), self.n)
+        g = self.random_genomes(_rng(self.seed, INIT_STREAM), self.n)
         g = np.array(g, dtype=np.float64)
         if g.shape != (self.n, self.n_genes):
             raise ValueError(f"random_genomes gave shape {g.shape}, expected "
@@ -114,29 +187,58 @@ class _Base:
 
 
 class GA(_Base):
-    name = "ga"
+    """Generational GA (see the module docstring).
 
-    def __init__(self, *a, **k):
-        super().__init__(*a, **k)
-        self.var = Variation(self.alg.crossover, self.alg.mutation, self.lower, self.upper,
-                             self.alg.selection)
-        self.nvar = NumpyVariation(self.alg.crossover, self.alg.mutation, self.lower,
-                                   self.upper) if self.alg.engine == "numpy" else None
+    Args (beyond :class:`_Base`'s): ``selection``, ``crossover``, ``mutation``
+    (operator models or dicts), ``cxpb``/``mutpb`` (probabilities of crossover of a
+    pair and of mutation of an individual), ``elitism`` (best kept, < population),
+    ``engine`` (``"deap"`` or ``"numpy"``).
+    """
+    name = "ga"
+    Config = GAConfig
+
+    def __init__(self, lower, upper, random_genomes: RandomGenomes, *, population: int,
+                 seed: int = 0, n_obj: int = 1, seed_genes: Optional[np.ndarray] = None,
+                 selection: Any = _default(GAConfig, "selection"),
+                 crossover: Any = _default(GAConfig, "crossover"),
+                 mutation: Any = _default(GAConfig, "mutation"),
+                 cxpb: float = _default(GAConfig, "cxpb"),
+                 mutpb: float = _default(GAConfig, "mutpb"),
+                 elitism: int = _default(GAConfig, "elitism"),
+                 engine: str = _default(GAConfig, "engine")):
+        super().__init__(lower, upper, random_genomes, population=population, seed=seed,
+                         n_obj=n_obj, seed_genes=seed_genes)
+        if not 0 <= int(elitism) < self.n:
+            raise ValueError(f"elitism: must be in 0..population-1 ({self.n - 1}), got {elitism}")
+        self.selection = _operator("selection", selection)
+        self.crossover = _operator("crossover", crossover)
+        self.mutation = _operator("mutation", mutation)
+        self.cxpb, self.mutpb, self.elitism = float(cxpb), float(mutpb), int(elitism)
+        self.engine = _engine(engine)
+        self.var = Variation(self.crossover, self.mutation, self.lower, self.upper,
+                             self.selection)
+        self.nvar = NumpyVariation(self.crossover, self.mutation, self.lower,
+                                   self.upper) if self.engine == "numpy" else None
+
+    @classmethod
+    def _config_args(cls, alg) -> dict:
+        return dict(selection=alg.selection, crossover=alg.crossover, mutation=alg.mutation,
+                    cxpb=alg.cxpb, mutpb=alg.mutpb, elitism=alg.elitism, engine=alg.engine)
 
     def propose(self, g: int) -> np.ndarray:
         if g == 0:
             return self._initial()
-        e = self.alg.elitism
+        e = self.elitism
         elite = np.argsort(self.score, kind="stable")[:e]
         if self.nvar is not None:
             chosen = self.var.sel(fitness_handles(self.fit, self.n_obj), self.n - e)
             idx = np.array([c.fitness.idx for c in chosen], dtype=np.int64)
-            new = self.nvar.var_and(self.genes[idx], self.alg.cxpb, self.alg.mutpb,
-                                    _rng(self.cfg.seed, VARY_STREAM, g))
+            new = self.nvar.var_and(self.genes[idx], self.cxpb, self.mutpb,
+                                    _rng(self.seed, VARY_STREAM, g))
             return np.ascontiguousarray(np.vstack([self.genes[elite], new]))
         inds = make_individuals(self.genes, self.fit, self.n_obj)
         chosen = self.var.sel(inds, self.n - e)
-        off = self.var.var_and(chosen, self.alg.cxpb, self.alg.mutpb)
+        off = self.var.var_and(chosen, self.cxpb, self.mutpb)
         new = self.var.clip(genes_of(off)) if off else np.zeros((0, self.n_genes))
         return np.ascontiguousarray(np.vstack([self.genes[elite], new]))
 
@@ -145,24 +247,52 @@ class GA(_Base):
 
 
 class MuPlusLambda(_Base):
-    name = "mu_plus_lambda"
+    """(mu + lambda) with mu = ``population`` (see the module docstring).
 
-    def __init__(self, *a, **k):
-        super().__init__(*a, **k)
-        self.var = Variation(self.alg.crossover, self.alg.mutation, self.lower, self.upper,
-                             self.alg.selection)
-        self.lam = self.alg.lambda_ or self.n
-        self.nvar = NumpyVariation(self.alg.crossover, self.alg.mutation, self.lower,
-                                   self.upper) if self.alg.engine == "numpy" else None
+    Args (beyond :class:`_Base`'s): ``lambda_`` (offspring per generation; None:
+    population), ``selection`` (survivors), ``crossover``, ``mutation``,
+    ``cxpb + mutpb <= 1`` (varOr), ``engine``.
+    """
+    name = "mu_plus_lambda"
+    Config = MuPlusLambdaConfig
+
+    def __init__(self, lower, upper, random_genomes: RandomGenomes, *, population: int,
+                 seed: int = 0, n_obj: int = 1, seed_genes: Optional[np.ndarray] = None,
+                 lambda_: Optional[int] = _default(MuPlusLambdaConfig, "lambda_"),
+                 selection: Any = _default(MuPlusLambdaConfig, "selection"),
+                 crossover: Any = _default(MuPlusLambdaConfig, "crossover"),
+                 mutation: Any = _default(MuPlusLambdaConfig, "mutation"),
+                 cxpb: float = _default(MuPlusLambdaConfig, "cxpb"),
+                 mutpb: float = _default(MuPlusLambdaConfig, "mutpb"),
+                 engine: str = _default(MuPlusLambdaConfig, "engine")):
+        super().__init__(lower, upper, random_genomes, population=population, seed=seed,
+                         n_obj=n_obj, seed_genes=seed_genes)
+        if cxpb + mutpb > 1.0:
+            raise ValueError(f"cxpb + mutpb must be <= 1, got {cxpb} + {mutpb}")
+        self.selection = _operator("selection", selection)
+        self.crossover = _operator("crossover", crossover)
+        self.mutation = _operator("mutation", mutation)
+        self.cxpb, self.mutpb = float(cxpb), float(mutpb)
+        self.engine = _engine(engine)
+        self.var = Variation(self.crossover, self.mutation, self.lower, self.upper,
+                             self.selection)
+        self.lam = int(lambda_) if lambda_ else self.n
+        self.nvar = NumpyVariation(self.crossover, self.mutation, self.lower,
+                                   self.upper) if self.engine == "numpy" else None
+
+    @classmethod
+    def _config_args(cls, alg) -> dict:
+        return dict(lambda_=alg.lambda_, selection=alg.selection, crossover=alg.crossover,
+                    mutation=alg.mutation, cxpb=alg.cxpb, mutpb=alg.mutpb, engine=alg.engine)
 
     def propose(self, g):
         if g == 0:
             return self._initial()
         if self.nvar is not None:
-            return self.nvar.var_or(self.genes, self.lam, self.alg.cxpb, self.alg.mutpb,
-                                    _rng(self.cfg.seed, VARY_STREAM, g))
+            return self.nvar.var_or(self.genes, self.lam, self.cxpb, self.mutpb,
+                                    _rng(self.seed, VARY_STREAM, g))
         inds = make_individuals(self.genes, self.fit, self.n_obj)
-        off = self.var.var_or(inds, self.lam, self.alg.cxpb, self.alg.mutpb)
+        off = self.var.var_or(inds, self.lam, self.cxpb, self.mutpb)
         return self.var.clip(genes_of(off))
 
     def accept(self, g, genes, scores):
@@ -192,21 +322,37 @@ def _concat_scores(pop: _Base, scores):
 
 
 class CMAES(_Base):
-    name = "cmaes"
+    """CMA-ES in the unit cube of the bounds, lambda = ``population`` (see the module docstring).
 
-    def __init__(self, *a, **k):
-        seed_genes = k.pop("seed_genes", None)
-        super().__init__(*a, **k)
-        self.seed_genes = seed_genes
+    Args (beyond :class:`_Base`'s): ``sigma`` (initial step, fraction of each gene's
+    range), ``mu`` (parents; None: population // 2).  The centroid starts at the
+    first initial genome (``seed_genes[0]`` if given).
+    """
+    name = "cmaes"
+    Config = CMAESConfig
+
+    def __init__(self, lower, upper, random_genomes: RandomGenomes, *, population: int,
+                 seed: int = 0, n_obj: int = 1, seed_genes: Optional[np.ndarray] = None,
+                 sigma: float = _default(CMAESConfig, "sigma"),
+                 mu: Optional[int] = _default(CMAESConfig, "mu")):
+        super().__init__(lower, upper, random_genomes, population=population, seed=seed,
+                         n_obj=n_obj, seed_genes=seed_genes)
+        mu = int(mu) if mu is not None else self.n // 2
+        if not 1 <= mu <= self.n:
+            raise ValueError(f"mu: must be in 1..population ({self.n}), got {mu}")
+        self.sigma, self.mu = float(sigma), mu
         self.span = self.upper - self.lower
         centroid = (self._initial()[0] - self.lower) / self.span
-        mu = self.alg.mu if self.alg.mu is not None else self.n // 2
-        self.strategy = cma.Strategy(centroid=centroid.tolist(), sigma=self.alg.sigma,
+        self.strategy = cma.Strategy(centroid=centroid.tolist(), sigma=self.sigma,
                                      lambda_=self.n, mu=mu)
+
+    @classmethod
+    def _config_args(cls, alg) -> dict:
+        return dict(sigma=alg.sigma, mu=alg.mu)
 
     def propose(self, g):
         s = self.strategy
-        z = _rng(self.cfg.seed, CMA_STREAM, g).standard_normal((self.n, self.n_genes))
+        z = _rng(self.seed, CMA_STREAM, g).standard_normal((self.n, self.n_genes))
         u = s.centroid + s.sigma * np.dot(z, s.BD.T)
         u = np.clip(u, 0.0, 1.0)
         return np.clip(self.lower + u * self.span, self.lower, self.upper)
@@ -253,13 +399,38 @@ class CMAES(_Base):
 
 
 class NSGA2(_Base):
-    name = "nsga2"
+    """NSGA-II (see the module docstring); ``population`` a multiple of 4.
 
-    def __init__(self, *a, **k):
-        super().__init__(*a, **k)
-        self.var = Variation(self.alg.crossover, self.alg.mutation, self.lower, self.upper)
-        self.nvar = NumpyVariation(self.alg.crossover, self.alg.mutation, self.lower,
-                                   self.upper) if self.alg.engine == "numpy" else None
+    Args (beyond :class:`_Base`'s): ``crossover``, ``mutation``, ``cxpb``, ``mutpb``
+    (varAnd), ``engine``.
+    """
+    name = "nsga2"
+    Config = NSGA2Config
+    multiobjective = True
+
+    def __init__(self, lower, upper, random_genomes: RandomGenomes, *, population: int,
+                 seed: int = 0, n_obj: int = 1, seed_genes: Optional[np.ndarray] = None,
+                 crossover: Any = _default(NSGA2Config, "crossover"),
+                 mutation: Any = _default(NSGA2Config, "mutation"),
+                 cxpb: float = _default(NSGA2Config, "cxpb"),
+                 mutpb: float = _default(NSGA2Config, "mutpb"),
+                 engine: str = _default(NSGA2Config, "engine")):
+        super().__init__(lower, upper, random_genomes, population=population, seed=seed,
+                         n_obj=n_obj, seed_genes=seed_genes)
+        if self.n % 4 != 0:
+            raise ValueError(f"population: nsga2 needs a multiple of 4, got {self.n}")
+        self.crossover = _operator("crossover", crossover)
+        self.mutation = _operator("mutation", mutation)
+        self.cxpb, self.mutpb = float(cxpb), float(mutpb)
+        self.engine = _engine(engine)
+        self.var = Variation(self.crossover, self.mutation, self.lower, self.upper)
+        self.nvar = NumpyVariation(self.crossover, self.mutation, self.lower,
+                                   self.upper) if self.engine == "numpy" else None
+
+    @classmethod
+    def _config_args(cls, alg) -> dict:
+        return dict(crossover=alg.crossover, mutation=alg.mutation, cxpb=alg.cxpb,
+                    mutpb=alg.mutpb, engine=alg.engine)
 
     def _inds(self, genes, fit):
         inds = make_individuals(genes, fit, self.n_obj)
@@ -279,10 +450,10 @@ class NSGA2(_Base):
         chosen = tools.selTournamentDCD(inds, len(inds))
         if self.nvar is not None:
             idx = np.array([c.fitness.idx for c in chosen], dtype=np.int64)
-            return self.nvar.var_and(self.genes[idx], self.alg.cxpb, self.alg.mutpb,
-                                     _rng(self.cfg.seed, VARY_STREAM, g))
+            return self.nvar.var_and(self.genes[idx], self.cxpb, self.mutpb,
+                                     _rng(self.seed, VARY_STREAM, g))
         parents = [clone(x) for x in chosen]
-        off = self.var.var_and(parents, self.alg.cxpb, self.alg.mutpb)
+        off = self.var.var_and(parents, self.cxpb, self.mutpb)
         return self.var.clip(genes_of(off))
 
     def accept(self, g, genes, scores):
@@ -300,22 +471,20 @@ class NSGA2(_Base):
         self._set_pop(all_genes, merged, idx)
 
 
+#: name (the ``algorithm.name`` of an experiment) -> algorithm class.
 ALGORITHMS = {"ga": GA, "mu_plus_lambda": MuPlusLambda, "cmaes": CMAES, "nsga2": NSGA2}
 
 
-def make_algorithm(cfg, lower, upper, random_genomes, seed_genes=None):
-    """The algorithm object of ``cfg.algorithm`` for genes bounded by ``lower``/``upper``.
+def make_algorithm(cfg, lower, upper, random_genomes: RandomGenomes,
+                   seed_genes: Optional[np.ndarray] = None):
+    """The algorithm object of ``cfg.algorithm`` (an ``ExperimentConfig``) for genes
+    bounded by ``lower``/``upper``: ``ALGORITHMS[cfg.algorithm.name].from_config``.
 
     ``seed_genes`` ``(k, n_genes)``: genomes that replace the first k rows of the
     initial population (CMA-ES: the first is the initial centroid).
     """
-    n_obj = len(cfg.fitness.objective_terms()) if cfg.fitness.mode == "multiobjective" else 1
-    cls = ALGORITHMS[cfg.algorithm.name]
-    if cls is CMAES:
-        return cls(cfg, lower, upper, random_genomes, n_obj, seed_genes=seed_genes)
-    algo = cls(cfg, lower, upper, random_genomes, n_obj)
-    algo.seed_genes = seed_genes
-    return algo
+    return ALGORITHMS[cfg.algorithm.name].from_config(cfg, lower, upper, random_genomes,
+                                                      seed_genes=seed_genes)
 
 
 # keep linters quiet about re-exported names used by subclasses

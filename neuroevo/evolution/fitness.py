@@ -28,13 +28,18 @@ import numpy as np
 
 from neuroevo.config.fitness import FITNESS_TERMS, FitnessConfig
 
-__all__ = ["DIVERGED_TERM", "METRIC_OF_TERM", "Scores", "score_metrics"]
+__all__ = ["DIVERGED_TERM", "METRIC_OF_TERM", "Scores", "score_metrics", "n_objectives"]
 
 #: Value of every term of a diverged episode (a finite "worst").
 DIVERGED_TERM = 1.0e6
 
 #: Which ``Metrics`` field feeds which term (the field of the same name, but for error).
 METRIC_OF_TERM = {t: {"error": "error_rms"}.get(t, t) for t in FITNESS_TERMS}
+
+
+def n_objectives(fitness: FitnessConfig) -> int:
+    """Columns of ``Scores.fit``: the objective terms in multiobjective mode, else 1."""
+    return len(fitness.objective_terms()) if fitness.mode == "multiobjective" else 1
 
 
 class Scores(NamedTuple):

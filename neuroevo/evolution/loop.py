@@ -18,19 +18,24 @@ records of a resumed run compare equal to those of a straight one.
 
 The hall of fame holds the ``hall_of_fame`` best distinct genomes ever
 evaluated, by weighted cost (ties: the earlier one stays first).
+
+Construction: ``Evolution(GA(lower, upper, random_genomes, population=40), evaluate,
+fitness=FitnessConfig(), seed=0)`` from plain arguments, or
+:meth:`Evolution.from_config` from an ``ExperimentConfig`` (what a run does).
 """
 from __future__ import annotations
 
 import hashlib
 import time
-from typing import Callable, NamedTuple
+from typing import Any, Callable, NamedTuple, Optional
 
 import numpy as np
 from deap import tools
 
+from neuroevo.config.experiment import ExperimentConfig
+from neuroevo.config.fitness import FITNESS_TERMS, FitnessConfig
 from neuroevo.evolution.algorithms import make_algorithm
-from neuroevo.config import FITNESS_TERMS, ExperimentConfig
-from neuroevo.evolution.fitness import Scores, score_metrics
+from neuroevo.evolution.fitness import Scores, n_objectives, score_metrics
 from neuroevo.evolution.operators import PyRandom, seeded_py_state
 
 __all__ = ["Evolution", "GenerationResult", "genome_sha256"]
@@ -62,32 +67,58 @@ def _f(x) -> float:
 
 
 class Evolution:
-    """One evolutionary run over genes bounded by ``lower``/``upper`` ``(n_genes,)``.
+    """One evolutionary run of an algorithm (``neuroevo.evolution.algorithms``).
 
-    ``random_genomes(rng, n) -> (n, n_genes)``; ``evaluate(genes, generation) -> metrics``
-    (named arrays ``(n_batch, n_episodes)``: the ``neuroevo.sim.evaluate`` contract);
-    ``initial_genes`` ``(k, n_genes)``: genomes replacing the first k initial rows.
+    Args:
+        algorithm: an algorithm object (e.g. ``GA(lower, upper, random_genomes,
+            population=40, seed=0)``); its ``lower``/``upper`` ``(n_genes,)`` are the
+            gene bounds.
+        evaluate: ``evaluate(genes, generation) -> metrics`` (named arrays
+            ``(n_batch, n_episodes)``: the ``neuroevo.sim.evaluate`` contract).
+        fitness: how metrics become costs: a ``FitnessConfig`` or its dict (None: the
+            defaults); its objective count must be the algorithm's ``n_obj``.
+        seed: seed of the loop's Python random state (DEAP's operators draw from it).
+        hall_of_fame: best distinct genomes kept (>= 1).
     """
 
-    def __init__(self, cfg: ExperimentConfig, lower, upper, random_genomes: Callable,
-                 evaluate: Callable, initial_genes: np.ndarray | None = None):
-        self.cfg = cfg
-        self.lower = np.asarray(lower, dtype=np.float64)
-        self.upper = np.asarray(upper, dtype=np.float64)
+    def __init__(self, algorithm, evaluate: Callable, *, fitness: Any = None, seed: int = 0,
+                 hall_of_fame: int = 5):
+        if fitness is None:
+            fitness = FitnessConfig()
+        elif isinstance(fitness, dict):
+            fitness = FitnessConfig.model_validate(fitness)
+        if n_objectives(fitness) != algorithm.n_obj:
+            raise ValueError(f"fitness gives {n_objectives(fitness)} objective(s), the "
+                             f"algorithm minimises {algorithm.n_obj}")
+        if int(hall_of_fame) < 1:
+            raise ValueError(f"hall_of_fame: must be >= 1, got {hall_of_fame}")
+        self.fitness = fitness
+        self.algo = algorithm
+        self.lower = algorithm.lower
+        self.upper = algorithm.upper
         self.evaluate = evaluate
-        self.algo = make_algorithm(cfg, self.lower, self.upper, random_genomes,
-                                   seed_genes=initial_genes)
-        self.py = PyRandom(seeded_py_state(cfg.seed))
+        self.py = PyRandom(seeded_py_state(seed))
         self.generation = -1          # last completed generation
         self.evaluations = 0
         self.records: list[dict] = []
         self.timings: list[dict] = []
-        self.hof_size = cfg.algorithm.hall_of_fame
+        self.hof_size = int(hall_of_fame)
         n_genes = self.lower.shape[0]
         self.hof_genes = np.zeros((0, n_genes))
         self.hof_score = np.zeros(0)
         self.hof_terms = np.zeros((0, len(FITNESS_TERMS)))
         self.stats = self._make_stats()
+
+    @classmethod
+    def from_config(cls, cfg: ExperimentConfig, lower, upper, random_genomes: Callable,
+                    evaluate: Callable, initial_genes: Optional[np.ndarray] = None
+                    ) -> "Evolution":
+        """The run an experiment describes, over genes bounded by ``lower``/``upper``
+        ``(n_genes,)``; ``random_genomes(rng, n) -> (n, n_genes)``; ``initial_genes``
+        ``(k, n_genes)``: genomes replacing the first k initial rows."""
+        algo = make_algorithm(cfg, lower, upper, random_genomes, seed_genes=initial_genes)
+        return cls(algo, evaluate, fitness=cfg.fitness, seed=cfg.seed,
+                   hall_of_fame=cfg.algorithm.hall_of_fame)
 
     # ---- statistics -----------------------------------------------------------
     @staticmethod
@@ -152,7 +183,7 @@ class Evolution:
         t1 = time.perf_counter()
         metrics = self.evaluate(genes, g)
         t2 = time.perf_counter()
-        scores = score_metrics(metrics, self.cfg.fitness, genes.shape[0])
+        scores = score_metrics(metrics, self.fitness, genes.shape[0])
         with self.py:
             self.algo.accept(g, genes, scores)
         self._update_hof(genes, scores)

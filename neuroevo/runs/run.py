@@ -526,8 +526,8 @@ def _fresh_in(run_dir, cfg, progress, encoding, spec, initial, evaluator, log, o
         except OSError as exc:
             raise _write_error(exc, run_dir / CONFIG_YAML) from None
         lower, upper = _bounds(encoding)
-        evo = Evolution(cfg, lower, upper, encoding.random_genomes, backend.evaluate,
-                        initial_genes=initial)
+        evo = Evolution.from_config(cfg, lower, upper, encoding.random_genomes,
+                                    backend.evaluate, initial_genes=initial)
         writer = _writer(run_dir, cfg, resume=False) if log else None
     except BaseException:
         backend.close()
@@ -621,7 +621,8 @@ def resume_run(run_dir, *, generations: Optional[int] = None, force: bool = Fals
         encoding, backend = _build(cfg, encoding, evaluator)
         try:
             lower, upper = _bounds(encoding)
-            evo = Evolution(cfg, lower, upper, encoding.random_genomes, backend.evaluate)
+            evo = Evolution.from_config(cfg, lower, upper, encoding.random_genomes,
+                                        backend.evaluate)
             try:
                 evo.set_state(meta["state"], arrays)
             except (KeyError, ValueError, TypeError) as exc:

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from neuroevo.config import FITNESS_TERMS, parse_experiment
+from neuroevo.evolution.algorithms import ALGORITHMS
 from neuroevo.evolution.loop import Evolution, genome_sha256
 from neuroevo.evolution.fitness import DIVERGED_TERM, score_metrics
 from neuroevo.evolution.operators import fitness_class
@@ -38,19 +39,40 @@ def evaluate(genes, generation):
 
 def _cfg(alg, extra=""):
     alg, _, engine = alg.partition("-")
-    if alg == "nsga2":
+    if ALGORITHMS[alg].multiobjective:
         extra += "fitness: {mode: multiobjective, objectives: [error, effort]}\n"
     eng = f", engine: {engine}" if engine else ""
     return parse_experiment(f"population: 12\nalgorithm: {{name: {alg}{eng}}}\n{extra}",
                             "t.yaml")
 
 
-ALGS = ["ga", "mu_plus_lambda", "cmaes", "nsga2", "ga-numpy", "mu_plus_lambda-numpy",
-        "nsga2-numpy"]
+def _engines(cls):
+    """The engines an algorithm's schema offers beyond the default (e.g. ``numpy``)."""
+    field = cls.Config.model_fields.get("engine")
+    if field is None:
+        return []
+    import typing
+    return [e for e in typing.get_args(field.annotation) if e != field.default]
+
+
+#: Every registered algorithm, and each with every non-default engine ("ga-numpy").
+ALGS = list(ALGORITHMS) + [f"{n}-{e}" for n, cls in ALGORITHMS.items() for e in _engines(cls)]
+
+
+def test_algs_cover_the_registry():
+    assert {"ga", "mu_plus_lambda", "cmaes", "nsga2", "ga-numpy", "mu_plus_lambda-numpy",
+            "nsga2-numpy"} <= set(ALGS)
+    from neuroevo.config import experiment_json_schema
+    alg = experiment_json_schema()["properties"]["algorithm"]
+    assert set(alg["discriminator"]["mapping"]) == set(ALGORITHMS)   # schema <-> registry
+
+
+def _evolution(cfg):
+    return Evolution.from_config(cfg, LOWER, UPPER, random_genomes, evaluate)
 
 
 def _run(cfg, n):
-    ev = Evolution(cfg, LOWER, UPPER, random_genomes, evaluate)
+    ev = _evolution(cfg)
     for _ in range(n):
         ev.step()
     return ev
@@ -58,7 +80,7 @@ def _run(cfg, n):
 
 @pytest.mark.parametrize("alg", ALGS)
 def test_improves_and_stays_in_bounds(alg):
-    ev = Evolution(_cfg(alg), LOWER, UPPER, random_genomes, evaluate)
+    ev = _evolution(_cfg(alg))
     seen = []
     orig = ev.evaluate
 
@@ -103,12 +125,48 @@ def test_state_round_trip_continues_exactly(alg):
     import json
     state = json.loads(json.dumps(state))       # what a checkpoint stores
     arrays = {k: np.array(v) for k, v in arrays.items()}
-    cont = Evolution(cfg, LOWER, UPPER, random_genomes, evaluate)
+    cont = _evolution(cfg)
     cont.set_state(state, arrays)
     for _ in range(5):
         cont.step()
     assert cont.records == straight.records
     assert cont.best_genes.tobytes() == straight.best_genes.tobytes()
+
+
+def test_built_from_plain_arguments_same_bits_as_from_yaml():
+    """Evolution and the algorithms need no ExperimentConfig: plain arguments (operators as
+    dicts) give the run the YAML gives, bit for bit."""
+    from neuroevo.evolution.algorithms import GA, NSGA2
+    cfg = parse_experiment("population: 12\nseed: 3\nalgorithm: {name: ga, elitism: 2, "
+                           "cxpb: 0.6, mutation: {name: gaussian, sigma: 0.2}}\n")
+    ga = GA(LOWER, UPPER, random_genomes, population=12, seed=3, elitism=2, cxpb=0.6,
+            mutation={"name": "gaussian", "sigma": 0.2})
+    plain = Evolution(ga, evaluate, seed=3)
+    yaml_ = Evolution.from_config(cfg, LOWER, UPPER, random_genomes, evaluate)
+    for _ in range(4):
+        plain.step(), yaml_.step()
+    assert plain.records == yaml_.records
+    # a different argument changes the run (the arguments are used)
+    other = Evolution(GA(LOWER, UPPER, random_genomes, population=12, seed=3, elitism=2),
+                      evaluate, seed=3)
+    for _ in range(4):
+        other.step()
+    assert other.records != plain.records
+    nsga = NSGA2(LOWER, UPPER, random_genomes, population=12, n_obj=2)
+    with pytest.raises(ValueError, match="objective"):
+        Evolution(nsga, evaluate)                       # default fitness: one objective
+    ev = Evolution(nsga, evaluate, fitness={"mode": "multiobjective",
+                                            "objectives": ["error", "effort"]})
+    ev.step()
+    assert ev.algo.fit.shape == (12, 2)
+
+
+@pytest.mark.parametrize("name", list(ALGORITHMS))
+def test_registry_matches_the_schema(name):
+    """Every registered algorithm is an ``algorithm.name`` of the schema, with its model."""
+    cfg = _cfg(name)
+    assert isinstance(cfg.algorithm, ALGORITHMS[name].Config)
+    assert ALGORITHMS[name].name == name
 
 
 def test_ga_elitism_keeps_best():
