@@ -29,7 +29,7 @@ and the first :meth:`DaskBackend.evaluate` warms every worker once with a
 one-individual evaluation, so numba compiles (or loads its on-disk cache)
 once per worker before the real batches are sent.  The warm-up also checks
 that each worker runs the same result-deciding sources as the client
-(``neuroevo.runs.checkpoint.code_version``) and refuses a worker that does not.
+(``core.version.code_version``) and refuses a worker that does not.
 
 Fault tolerance: batches are submitted as futures with ``retries``; a worker
 that dies mid-generation loses its running and queued batches, which the
@@ -61,6 +61,7 @@ from neuroevo.backends.spec import (
     metrics_to_dict,
 )
 from core.errors import UserError
+from core.version import code_version
 
 __all__ = ["DaskBackend"]
 
@@ -100,9 +101,7 @@ def _run_batch(evaluator: Evaluator, spec_d: dict, genes: np.ndarray, generation
 
 
 def _code_version() -> str:
-    """sha256 of the result-deciding sources (``neuroevo.runs.checkpoint.code_version``)."""
-    from neuroevo.runs.checkpoint import code_version
-
+    """sha256 of the result-deciding sources (``core.version.code_version``)."""
     return code_version()["sha256"]
 
 

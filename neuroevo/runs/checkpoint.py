@@ -14,7 +14,7 @@ checkpoints are removed.
 
 JSON keys: ``format`` (= :data:`FORMAT`), ``version`` (= :data:`VERSION`),
 ``generation``, ``config_hash`` (``config.config_hash``), ``config`` (the
-resolved config), ``code_version`` (:func:`code_version`), ``npz`` (file name),
+resolved config), ``code_version`` (``core.version.code_version``, re-exported here), ``npz`` (file name),
 ``npz_sha256``, ``state`` (``Evolution.get_state()``'s JSON part: logbook,
 Python random state, CMA-ES scalars, counters).
 
@@ -36,6 +36,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from core.errors import UserError
+from core.version import RESULT_NEUTRAL, RESULT_PACKAGES, code_version, result_sources  # noqa: F401
 
 __all__ = ["FORMAT", "VERSION", "CKPT_DIR", "write_checkpoint", "list_checkpoints",
            "load_checkpoint", "load_latest", "code_version", "atomic_write_bytes",
@@ -45,28 +46,6 @@ FORMAT = "neuroevo-checkpoint"
 VERSION = 1
 CKPT_DIR = "checkpoints"
 _NAME = re.compile(r"^gen_(\d{6,})\.json$")
-
-#: Packages whose sources decide the results of a run (relative to the repo root).
-RESULT_PACKAGES = ("core", "plant", "genomes", "neuroevo")
-
-#: Parts of those packages that cannot change a run's results (views, exports,
-#: the command line, benchmarks, analysis of finished runs, study bookkeeping).
-#: Everything else found under ``RESULT_PACKAGES`` is hashed, so a new module
-#: counts by default.
-RESULT_NEUTRAL = ("neuroevo/view", "neuroevo/export", "neuroevo/analysis", "neuroevo/study",
-                  "neuroevo/cli.py", "neuroevo/bench.py")
-
-
-def result_sources(root: pathlib.Path) -> list[pathlib.Path]:
-    """Every ``.py`` file under :data:`RESULT_PACKAGES` but :data:`RESULT_NEUTRAL`, sorted."""
-    out = []
-    for pkg in RESULT_PACKAGES:
-        for f in sorted((root / pkg).rglob("*.py")):
-            rel = f.relative_to(root).as_posix()
-            if not any(rel == n or rel.startswith(n + "/") for n in RESULT_NEUTRAL):
-                out.append(f)
-    return out
-
 
 class CheckpointError(Exception):
     """A checkpoint file that cannot be used (reason in the message)."""
@@ -122,36 +101,6 @@ def _fsync_dir(folder: pathlib.Path) -> None:
         pass
     finally:
         os.close(fd)
-
-
-_CODE_VERSION: Optional[dict] = None
-
-
-def code_version() -> dict:
-    """``{"package": version, "sources": {relpath: sha256}, "sha256": combined}``.
-
-    Computed once per process, when this module is imported (with the
-    kernels' modules, before anything compiles), so it names the code this
-    process loaded even if the files are edited while it runs.
-
-    The sources are the files that decide results: every module of the
-    packages but the result-neutral ones (:func:`result_sources`), found in
-    the tree, so a module added later is covered without editing a list.
-    """
-    global _CODE_VERSION
-    if _CODE_VERSION is not None:
-        return json.loads(json.dumps(_CODE_VERSION))
-    from importlib.metadata import PackageNotFoundError, version
-    try:
-        pkg = version("neuroevo")
-    except PackageNotFoundError:  # pragma: no cover
-        pkg = "0+unknown"
-    root = pathlib.Path(__file__).resolve().parents[2]
-    files = {f.relative_to(root).as_posix(): hashlib.sha256(f.read_bytes()).hexdigest()
-             for f in result_sources(root)}
-    combined = hashlib.sha256(json.dumps([pkg, sorted(files.items())]).encode()).hexdigest()
-    _CODE_VERSION = {"package": pkg, "sources": files, "sha256": combined}
-    return json.loads(json.dumps(_CODE_VERSION))
 
 
 def _name(generation: int) -> str:
@@ -271,5 +220,3 @@ def load_latest(run_dir, warn: Optional[Callable[[str], None]] = None) -> tuple[
         return meta, arrays, path
     raise UserError(f"{run_dir}: no valid checkpoint ({reasons[0]})")
 
-
-code_version()  # at import: see its docstring

@@ -108,6 +108,7 @@ def test_code_version_is_taken_at_import_not_when_first_asked():
     import subprocess
     import sys
     out = subprocess.run(
-        [sys.executable, "-c", "import neuroevo.runs.checkpoint as ck; print(ck._CODE_VERSION is not None)"],
+        [sys.executable, "-c", "import sys, neuroevo.runs.checkpoint; "
+         "print(sys.modules['core.version']._CODE_VERSION is not None)"],
         capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "True"
