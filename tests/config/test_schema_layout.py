@@ -19,11 +19,13 @@ def test_schema_models_are_named_config():
 
 
 def test_fitness_terms_have_one_source():
-    assert FITNESS_TERMS == ("error", "overshoot", "desens", "effort", "pain", "contact")
+    # the order of the first six is a file format (arrays of terms in checkpoints); new
+    # terms are appended
+    assert FITNESS_TERMS[:6] == ("error", "overshoot", "desens", "effort", "pain", "contact")
     weights = experiment_json_schema()["$defs"]["FitnessWeightsConfig"]["properties"]
     assert tuple(weights) == FITNESS_TERMS
     objective = typing.get_args(typing.get_args(
         FitnessConfig.model_fields["objectives"].annotation)[0])[0]
     assert typing.get_args(objective) == FITNESS_TERMS
     assert tuple(METRIC_OF_TERM) == FITNESS_TERMS
-    assert METRIC_OF_TERM["error"] == "error_rms"
+    assert METRIC_OF_TERM["error"] == "error_rms" and METRIC_OF_TERM["pain"] == "pain"
