@@ -8,6 +8,16 @@ Example::
 
     fitness: {mode: weighted, weights: {error: 1.0, desens: 0.5}}
     fitness: {mode: multiobjective, objectives: [error, effort]}   # nsga2 only
+    fitness: {effort_mode: energy, weights: {error: 1.0, effort: 0.01, steadiness: 0.1}}
+
+``effort_mode`` says what the ``effort`` term counts: ``spikes`` (the default,
+today's): every motor-unit pulse the same, the kernel's ``effort``; ``energy``:
+each pulse in proportion to its unit's size (nominal C0), the kernel's
+``effort_energy``, normalised so that a controller using every unit equally
+scores the same in both modes (both are 1 with every unit pulsing every step).
+``steadiness`` (weight 0 by default, so existing results do not change) is the
+kernel's ``force_cv``: the muscle forces' s.d. over their mean after the
+settling window (Senn et al. 1997).
 """
 from __future__ import annotations
 
@@ -25,9 +35,9 @@ __all__ = ["FITNESS_TERMS", "DEFAULT_WEIGHTS", "TermName", "FitnessWeightsConfig
 #:
 #: error: RMS angle error after the settling window [rad]; overshoot [rad];
 #: desens: desensitization integral [-]; effort [-]; pain: nociceptor integral [-];
-#: contact: obstacle contact (withdraw) [-].
+#: contact: obstacle contact (withdraw) [-]; steadiness: force CV after the settling window [-].
 DEFAULT_WEIGHTS = {"error": 1.0, "overshoot": 0.0, "desens": 0.5, "effort": 0.01,
-                   "pain": 0.1, "contact": 0.0}
+                   "pain": 0.1, "contact": 0.0, "steadiness": 0.0}
 
 #: Fitness terms, in the order used for arrays of terms ``(n_pop, n_terms)``.
 FITNESS_TERMS: tuple[str, ...] = tuple(DEFAULT_WEIGHTS)
@@ -42,7 +52,8 @@ FitnessWeightsConfig = create_model(
 
     error: RMS angle error after the settling window [rad];
     overshoot [rad]; desens: desensitization integral [-]; effort [-];
-    pain: nociceptor integral [-]; contact: obstacle contact (withdraw) [-].
+    pain: nociceptor integral [-]; contact: obstacle contact (withdraw) [-];
+    steadiness: force CV after the settling window (Senn et al. 1997) [-].
     """,
     **{t: (float, Field(w, ge=0)) for t, w in DEFAULT_WEIGHTS.items()})
 
@@ -52,9 +63,15 @@ class FitnessConfig(StrictModel):
 
     ``weighted``: cost = sum_t weight_t * term_t.  ``multiobjective``: the terms
     listed in ``objectives`` (default: every term with a non-zero weight) are
-    separate objectives (NSGA-II only).
+    separate objectives (NSGA-II only).  ``effort_mode``: what the effort term
+    counts, ``spikes`` (every pulse the same) or ``energy`` (pulses weighted by
+    their unit's nominal C0; module docstring).
     """
     mode: Literal["weighted", "multiobjective"] = "weighted"
+    effort_mode: Literal["spikes", "energy"] = Field(
+        "spikes", description="effort term: spikes (every motor-unit pulse the same) or energy "
+                              "(each pulse in proportion to its unit's nominal C0, normalised "
+                              "so that equal use of every unit scores the same)")
     weights: FitnessWeightsConfig = Field(  # type: ignore[valid-type]
         default_factory=FitnessWeightsConfig)
     objectives: Optional[list[TermName]] = None

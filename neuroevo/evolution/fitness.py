@@ -10,10 +10,20 @@ term     metric            meaning
 error    ``error_rms``     RMS angle error after the settling window [rad]
 overshoot ``overshoot``    overshoot past the target [rad]
 desens   ``desens``        desensitization integral, normalised [-]
-effort   ``effort``        effort (spikes / motor-unit activity), normalised [-]
+effort   ``effort``        motor-unit pulses per unit-step [-] (``effort_mode: spikes``)
+         ``effort_energy`` the pulses weighted by unit size (nominal C0) [-]
+                           (``effort_mode: energy``)
 pain     ``pain``          nociceptor integral, normalised [-]
 contact  ``contact``       obstacle contact (withdraw) [-]
+steadiness ``force_cv``    force CV after the settling window [-] (Senn et al. 1997)
 ======== ================= =================================================
+
+``effort_mode`` (``FitnessConfig``): ``spikes`` (the default) charges every
+pulse the same, which favours big units (more force per pulse); ``energy``
+charges each pulse in proportion to its unit's nominal C0, normalised by the
+mean C0 so that a controller using every unit equally pays the same in both
+modes (both are 1 with every unit pulsing every step): order-neutral for the
+energy per newton.  ``steadiness`` has weight 0 by default.
 
 A diverged episode (``diverged`` flag set, or any of its metrics not finite)
 scores :data:`DIVERGED_TERM` in *every* term, so its weighted cost is
@@ -28,13 +38,24 @@ import numpy as np
 
 from neuroevo.config.fitness import FITNESS_TERMS, FitnessConfig
 
-__all__ = ["DIVERGED_TERM", "METRIC_OF_TERM", "Scores", "score_metrics", "n_objectives"]
+__all__ = ["DIVERGED_TERM", "METRIC_OF_TERM", "ENERGY_METRIC", "metric_of", "Scores", "score_metrics", "n_objectives"]
 
 #: Value of every term of a diverged episode (a finite "worst").
 DIVERGED_TERM = 1.0e6
 
-#: Which ``Metrics`` field feeds which term (the field of the same name, but for error).
-METRIC_OF_TERM = {t: {"error": "error_rms"}.get(t, t) for t in FITNESS_TERMS}
+#: Which ``Metrics`` field feeds which term (the field of the same name, but for error and
+#: steadiness; effort in ``effort_mode: energy`` is :data:`ENERGY_METRIC`, see :func:`metric_of`).
+METRIC_OF_TERM = {t: {"error": "error_rms", "steadiness": "force_cv"}.get(t, t) for t in FITNESS_TERMS}
+
+#: The ``Metrics`` field of the effort term in ``effort_mode: energy``.
+ENERGY_METRIC = "effort_energy"
+
+
+def metric_of(term: str, fitness: FitnessConfig) -> str:
+    """The ``Metrics`` field that feeds ``term`` under ``fitness`` (its effort mode)."""
+    if term == "effort" and getattr(fitness, "effort_mode", "spikes") == "energy":
+        return ENERGY_METRIC
+    return METRIC_OF_TERM[term]
 
 
 def n_objectives(fitness: FitnessConfig) -> int:
@@ -75,16 +96,16 @@ def score_metrics(metrics, fitness: FitnessConfig, n_pop: int) -> Scores:
     weights = fitness.weights
     bad = div.copy()
     for i, term in enumerate(FITNESS_TERMS):
-        arr = _metric(metrics, METRIC_OF_TERM[term])
+        name = metric_of(term, fitness)
+        arr = _metric(metrics, name)
         if arr is None:
             if getattr(weights, term) > 0 or (fitness.mode == "multiobjective"
                                               and term in fitness.objective_terms()):
-                raise ValueError(f"metrics lack {METRIC_OF_TERM[term]!r}, needed by term {term!r}")
+                raise ValueError(f"metrics lack {name!r}, needed by term {term!r}")
             continue
         arr = np.asarray(arr, dtype=np.float64)
         if arr.shape != div.shape:
-            raise ValueError(f"metrics.{METRIC_OF_TERM[term]} has shape {arr.shape}, "
-                             f"expected {div.shape}")
+            raise ValueError(f"metrics.{name} has shape {arr.shape}, expected {div.shape}")
         per_ep[i] = arr
         bad |= ~np.isfinite(arr)
     per_ep[:, bad] = DIVERGED_TERM

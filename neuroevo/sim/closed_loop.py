@@ -29,6 +29,13 @@ compared with ``target[k]``):
 - ``pain`` [-]: mean over steps of ``min(1, (noci_pi + noci_0) / rate_max)``.
 - ``effort`` [-]: mean motor-unit pulses per unit-step (fraction of
   (unit, step) pairs with p = 1), in [0, 1].
+- ``effort_energy`` [-]: the pulses weighted by their unit's size,
+  ``sum_{k,u} p_u(k) C0_nom,u / (n_steps sum_u C0_nom,u)``, in [0, 1]: each
+  pulse costs in proportion to its unit's nominal C0 (a stand-in for the
+  metabolic cost of a twitch, which scales with the unit's size), normalised
+  so that every unit pulsing every step gives 1, as in ``effort``; a
+  controller using every unit equally scores the same in both.  Accumulated as
+  a float sum in step order, units in index order within a step.
 - ``contact`` [s]: time with obstacle contact force > 0.
 - ``withdrawal`` [rad]: mean over the steps from the first contact to the end
   of the distance from the obstacle on its free side (negative while pressed
@@ -54,7 +61,7 @@ compared with ``target[k]``):
   hard limit), a non-finite afferent drive, or a non-finite membrane potential
   or synaptic current.  The pair stops
   integrating and gets the worst score: error_rms = overshoot = pi,
-  desens = pain = effort = limit = force_cv = 1, contact = the episode length,
+  desens = pain = effort = effort_energy = limit = force_cv = 1, contact = the episode length,
   withdrawal = -pi (spike counts up to the divergence are kept).  No NaN ever
   reaches the outputs.
 
@@ -94,9 +101,10 @@ OVERSHOOT_JUMP_RAD = 0.05
 
 #: Scalar metrics (each ``(n_pop, n_episodes)`` float64), in the order of the kernel's ``scal`` columns.
 METRIC_NAMES = ("error_rms", "overshoot", "desens", "pain", "effort", "contact", "withdrawal", "limit",
-                "force_cv")
-M_ERR, M_OVER, M_DESENS, M_PAIN, M_EFFORT, M_CONTACT, M_WITHDRAW, M_LIMIT, M_FORCE_CV = range(9)
-N_METRICS = 9
+                "force_cv", "effort_energy")
+(M_ERR, M_OVER, M_DESENS, M_PAIN, M_EFFORT, M_CONTACT, M_WITHDRAW, M_LIMIT, M_FORCE_CV,
+ M_EFFORT_ENERGY) = range(10)
+N_METRICS = 10
 
 #: Per-step scalar trace columns (the first columns of a trace row).
 TRACE_SCALARS = ("theta", "omega", "target", "contact_force", "ext_torque", "limit")
@@ -190,6 +198,11 @@ def _run_pair(q, n_ep, pj, pmu, pm, theta0, omega0, target, ext, settle,
     f_m21 = 0.0
     f_mu2 = 0.0
     f_m22 = 0.0
+    # effort_energy: pulses weighted by nominal C0, normalised by sum_u C0_nom
+    energy = 0.0
+    c0_total = 0.0
+    for u in range(n_mu):
+        c0_total += pmu[PMU_C0_NOM, u]
     bad = False
     t_sub = 0
     prev_tgt = 0.0
@@ -272,6 +285,8 @@ def _run_pair(q, n_ep, pj, pmu, pm, theta0, omega0, target, ext, settle,
             if c0n > 0.0:
                 desens += 1.0 - ms[MS_C0, u] / c0n
             n_pulses += pulses[u]
+            if pulses[u] != 0:
+                energy += c0n
         if rate_max > 0.0:
             pn = (sens[S_NOC_PI] + sens[S_NOC_0]) / rate_max
             pain += pn if pn < 1.0 else 1.0
@@ -313,6 +328,7 @@ def _run_pair(q, n_ep, pj, pmu, pm, theta0, omega0, target, ext, settle,
         scal[k, e, M_WITHDRAW] = -math.pi
         scal[k, e, M_LIMIT] = 1.0
         scal[k, e, M_FORCE_CV] = 1.0
+        scal[k, e, M_EFFORT_ENERGY] = 1.0
         diverged[k, e] = True
         return
     scal[k, e, M_ERR] = math.sqrt(err2 / n_err) if n_err > 0 else 0.0
@@ -329,6 +345,7 @@ def _run_pair(q, n_ep, pj, pmu, pm, theta0, omega0, target, ext, settle,
     if n_err > 0 and f_den != 0.0:
         f_cv = (math.sqrt(f_m21 / n_err) + math.sqrt(f_m22 / n_err)) / f_den
     scal[k, e, M_FORCE_CV] = f_cv
+    scal[k, e, M_EFFORT_ENERGY] = energy / (c0_total * n_steps) if c0_total > 0.0 else 0.0
     diverged[k, e] = False
 
 

@@ -42,7 +42,7 @@ __all__ = ["Metrics", "evaluate", "numba_threads", "METRIC_FIELDS"]
 
 #: The arrays of :class:`Metrics`, in order (all with leading axes ``(n_pop, n_episodes)``).
 METRIC_FIELDS = ("error_rms", "overshoot", "spikes_per_mu", "desens", "pain", "effort",
-                 "contact", "withdrawal", "limit", "force_cv", "diverged")
+                 "contact", "withdrawal", "limit", "force_cv", "effort_energy", "diverged")
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,6 +61,8 @@ class Metrics:
     - ``limit``: ``(n_pop, n_ep)`` float64, fraction of steps on the hard range limit [-].
     - ``force_cv``: ``(n_pop, n_ep)`` float64, steadiness: ``(sd_1 + sd_2) / (mean_1 + mean_2)``
       of the two muscle forces after the settling window (Senn et al. 1997) [-].
+    - ``effort_energy``: ``(n_pop, n_ep)`` float64, pulses weighted by their unit's nominal C0,
+      ``sum p C0_nom / (n_steps sum C0_nom)`` [-] (1: every unit pulsing every step).
     - ``diverged``: ``(n_pop, n_ep)`` bool; such episodes carry the worst scores.
     - ``trace``: ``None`` or ``{row: {name: array}}`` for the rows asked for with
       ``trace_individuals`` (keys: :func:`trace_dict`).
@@ -79,6 +81,7 @@ class Metrics:
     withdrawal: np.ndarray
     limit: np.ndarray
     force_cv: np.ndarray
+    effort_energy: np.ndarray
     diverged: np.ndarray
     trace: dict | None = field(default=None, compare=False)
 
