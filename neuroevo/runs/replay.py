@@ -394,7 +394,9 @@ def replay_run(run_dir: str | os.PathLike, generation: int | None = None,
     from plant import PlantParams
     task = make_task(dict(spec.task))
     plant_params = PlantParams.from_dict(dict(spec.plant))
-    episodes = task.make_episodes(spec.seed, gen, float(plant_params.dt_s))
+    from neuroevo.sim.evaluate import task_plant
+    episodes = task.make_episodes(spec.seed, gen, float(plant_params.dt_s),
+                                  plant=task_plant(task, plant_params))  # loads need the plant
     if episodes.plant_overrides:
         plant_params = type(plant_params).from_dict({**plant_params.to_dict(),
                                                      **episodes.plant_overrides})
