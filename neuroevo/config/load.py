@@ -67,9 +67,17 @@ def _compose(text: str, source: str):
     return root, data
 
 
+def _refuse_empty(data: Any, source: str) -> None:
+    """An empty or comment-only file is refused: it would silently run every default."""
+    if data is None:
+        raise UserError(f"{source}: empty experiment file (no keys, only comments or blank "
+                        f"lines); give at least a name, e.g. `name: my-run`")
+
+
 def parse_experiment(text: str, source: str = "<config>") -> ExperimentConfig:
-    """Parse YAML text (safe loader only) and validate it."""
+    """Parse YAML text (safe loader only) and validate it; empty text is refused."""
     root, data = _compose(text, source)
+    _refuse_empty(data, source)
     return validate_dict(data, source, root)
 
 
@@ -86,9 +94,39 @@ def load_experiment(path: str | pathlib.Path, overrides: Optional[dict] = None
     except (OSError, UnicodeDecodeError) as exc:
         raise UserError(f"{path}: cannot read: {exc}") from None
     root, data = _compose(text, str(path))
+    _refuse_empty(data, str(path))
     if overrides:
-        data = apply_overrides(data if data is not None else {}, overrides)
-    return validate_dict(data, str(path), root)
+        data = apply_overrides(data, overrides)
+    cfg = validate_dict(data, str(path), root)
+    _check_initial_genomes(cfg, str(path), root)
+    return cfg
+
+
+def _check_initial_genomes(cfg: ExperimentConfig, source: str, root) -> None:
+    """``initial_genomes`` must be a readable genome or population file of the experiment's
+    encoding (checked when an experiment file is loaded, i.e. by run and validate; not
+    when a run folder is resumed, which does not read it again)."""
+    if not cfg.initial_genomes:
+        return
+    from genomes import io as gio
+
+    loc = ["initial_genomes"]
+    at = where(source, root, loc)
+    path = cfg.initial_genomes
+    try:
+        try:
+            rec = gio.load_genome(path)
+        except gio.GenomeFileError as exc:
+            if "holds kind 'population'" not in str(exc):
+                raise
+            rec = gio.load_population(path)
+    except UserError as exc:
+        msg = " ".join(str(exc).split())
+        raise UserError(f"{at}: initial_genomes: {msg}") from None
+    enc = resolve_encoding(cfg)
+    if rec.encoding != enc:
+        raise UserError(f"{at}: initial_genomes: {path}: genomes of encoding {rec.encoding!r}, "
+                        f"but the experiment uses {enc!r}")
 
 
 def apply_overrides(data: dict, overrides: dict) -> dict:
