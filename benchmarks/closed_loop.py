@@ -20,10 +20,26 @@ Figures:
   the plant) to it.  That script's own network-only kernel rate is reported
   beside it (``network_only_*``).
 
+Kernels (``--kernel``): ``lockstep`` (the default of ``neuroevo.evaluate``,
+:mod:`neuroevo.sim.lockstep`), ``pair`` (the per-pair reference,
+:mod:`neuroevo.sim.closed_loop`) or ``both`` (the default here): the rounds are
+interleaved (each round times every kernel on 1 then 2 threads), so that the
+ratio is measured side by side on a shared, noisy machine; the metrics of the
+two kernels are checked to be bit-identical.  Figures are the median over
+``--repeat`` rounds, with the range; the ratio is the median of the per-round
+ratios.
+
+Genomes: random (``--seed``), or ``--genomes FILE`` (a checkpoint ``.npz`` with
+``pop_genes``, e.g. the demo's last generation
+``runs/demo/checkpoints/gen_000199.npz``, or a ``.npy`` of genes), tiled to
+``--pop`` rows: event-driven delivery depends on the spike rates of the
+networks, which evolution changes.
+
 Usage::
 
     .venv/bin/python benchmarks/closed_loop.py                 # full size (CPU heavy)
     .venv/bin/python benchmarks/closed_loop.py --pop 50 --duration 1 --no-brian2
+    .venv/bin/python benchmarks/closed_loop.py --no-brian2 --repeat 5 --genomes runs/demo/checkpoints/gen_000199.npz
 
 The last line printed is one JSON object.
 """
@@ -107,7 +123,10 @@ def main(argv=None) -> int:
     ap.add_argument("--pop", type=int, default=1000, help="population size (default 1000)")
     ap.add_argument("--episodes", type=int, default=4, help="episodes per individual (default 4)")
     ap.add_argument("--duration", type=float, default=5.0, help="episode length [s] (default 5)")
-    ap.add_argument("--repeat", type=int, default=1, help="timed repetitions per thread count (best kept)")
+    ap.add_argument("--repeat", type=int, default=3, help="timed rounds (median and range reported)")
+    ap.add_argument("--kernel", choices=["lockstep", "pair", "both"], default="both",
+                    help="kernel(s) to time (default both, interleaved, with their ratio)")
+    ap.add_argument("--genomes", help="evolved genomes: checkpoint .npz (pop_genes) or .npy, tiled to --pop")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--startup", action="store_true",
                     help="also time a fresh process's first evaluation, cold (empty numba cache) and warm")
@@ -129,7 +148,16 @@ def main(argv=None) -> int:
     plant = PlantParams()
     task = HoldTask(episodes=args.episodes, duration_s=args.duration,
                     settle_s=min(1.0, args.duration / 2))
-    g = enc.random_genomes(np.random.default_rng(args.seed), args.pop)
+    if args.genomes:
+        src = np.load(args.genomes)
+        src = src["pop_genes"] if hasattr(src, "files") else src
+        if src.ndim != 2 or src.shape[1] != enc.n_genes:
+            raise SystemExit(f"{args.genomes}: genes of shape {src.shape}, expected (n, {enc.n_genes})")
+        g = np.ascontiguousarray(np.resize(src, (args.pop, enc.n_genes)))
+        print(f"genomes: {src.shape[0]} from {args.genomes}, tiled to {args.pop}")
+    else:
+        g = enc.random_genomes(np.random.default_rng(args.seed), args.pop)
+    kernels = ["lockstep", "pair"] if args.kernel == "both" else [args.kernel]
     n_steps = task.n_steps(plant.dt_s)
     p = enc.params
     n_neurons = enc.n_in + enc.n_post
@@ -138,31 +166,51 @@ def main(argv=None) -> int:
           f"sub-step {p.dt_n_ms} ms x {p.substeps} per {plant.dt_s * 1e3:g} ms plant step")
     print(f"population {args.pop} x {args.episodes} episodes x {args.duration:g} s = "
           f"{n_steps} plant steps each; numba threads available: {numba.config.NUMBA_NUM_THREADS}")
-    t0 = time.perf_counter()
-    neuroevo.evaluate(g[:2], enc, task, plant, args.seed, 0)
-    print(f"first call (compile or cache load, 2 individuals): {time.perf_counter() - t0:.2f} s")
+    for kern in kernels:
+        t0 = time.perf_counter()
+        neuroevo.evaluate(g[:2], enc, task, plant, args.seed, 0, kernel=kern)
+        print(f"first call, kernel {kern} (compile or cache load, 2 individuals): "
+              f"{time.perf_counter() - t0:.2f} s")
 
     ind_steps = args.pop * args.episodes * n_steps
-    res = {}
+    threads = [th for th in (1, 2) if th <= numba.config.NUMBA_NUM_THREADS]
+    times = {(kern, th): [] for kern in kernels for th in threads}
     ref = None
-    for th in (1, 2):
-        if th > numba.config.NUMBA_NUM_THREADS:
-            continue
-        best = float("inf")
-        for _ in range(args.repeat):
-            t0 = time.perf_counter()
-            m = neuroevo.evaluate(g, enc, task, plant, args.seed, 0, threads=th)
-            best = min(best, time.perf_counter() - t0)
-        if ref is None:
-            ref = m
-        elif not ref.equal(m):
-            print("WARNING: 1-thread and 2-thread metrics differ", file=sys.stderr)
-        res[th] = best
-        print(f"{th} thread(s): generation {best:.3f} s, {ind_steps / best:,.0f} ind-steps/s, "
-              f"{ind_steps * p.substeps * n_neurons / best:,.0f} neuron-updates/s "
-              f"({ind_steps * p.substeps * enc.n_post / best:,.0f} LIF updates/s)")
+    for rnd in range(args.repeat):
+        for kern in kernels:
+            for th in threads:
+                t0 = time.perf_counter()
+                m = neuroevo.evaluate(g, enc, task, plant, args.seed, 0, threads=th, kernel=kern)
+                times[(kern, th)].append(time.perf_counter() - t0)
+                if ref is None:
+                    ref = m
+                elif not ref.equal(m):
+                    print(f"WARNING: metrics of kernel {kern} on {th} thread(s) differ", file=sys.stderr)
+        print(f"round {rnd + 1}: " + ", ".join(f"{k} {th}t {v[-1]:.3f} s" for (k, th), v in times.items()),
+              flush=True)
+    med = {key: float(np.median(v)) for key, v in times.items()}
+    for (kern, th), v in times.items():
+        t = med[(kern, th)]
+        print(f"{kern:8s} {th} thread(s): generation {t:.3f} s (range {min(v):.3f}-{max(v):.3f}), "
+              f"{ind_steps / t:,.0f} ind-steps/s, {ind_steps * p.substeps * n_neurons / t:,.0f} "
+              f"neuron-updates/s ({ind_steps * p.substeps * enc.n_post / t:,.0f} LIF updates/s)")
+    ratios = {}
+    if len(kernels) == 2:
+        for th in threads:
+            r = np.array(times[("pair", th)]) / np.array(times[("lockstep", th)])
+            ratios[th] = (float(np.median(r)), float(r.min()), float(r.max()))
+            print(f"lockstep / pair speed-up, {th} thread(s): {ratios[th][0]:.2f}x "
+                  f"(range {ratios[th][1]:.2f}-{ratios[th][2]:.2f})")
+    scaling = {}
+    for kern in kernels:
+        if 2 in threads:
+            r = np.array(times[(kern, 1)]) / np.array(times[(kern, 2)])
+            scaling[kern] = float(np.median(r))
+            print(f"{kern}: 2-thread scaling {scaling[kern]:.2f} (range {r.min():.2f}-{r.max():.2f})")
     print(f"mean effort {ref.effort.mean():.3f}, motoneuron spikes per unit-second "
           f"{ref.spikes_per_mu.mean() / args.duration:.1f}, diverged {int(ref.diverged.sum())}")
+    kern0 = kernels[0]
+    res = {th: med[(kern0, th)] for th in threads}
 
     startup = _startup() if args.startup else {}
     for k, v in startup.items():
@@ -174,6 +222,10 @@ def main(argv=None) -> int:
     for k, v in b.items():
         print(f"  brian2 {k}: {v}")
     out = {
+        "kernel": kern0, "genomes": args.genomes or f"random (seed {args.seed})", "rounds": args.repeat,
+        "generation_s": {f"{k}_{th}t": v for (k, th), v in med.items()},
+        "speedup_lockstep_vs_pair": {f"{th}t": v[0] for th, v in ratios.items()},
+        "scaling_2t": scaling,
         "pop": args.pop, "episodes": args.episodes, "duration_s": args.duration,
         "n_neurons": n_neurons, "n_lif": enc.n_post, "substeps": p.substeps,
         "ind_steps_per_s_1t": ind_steps / res[1],

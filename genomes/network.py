@@ -208,14 +208,20 @@ class NetworkState(NamedTuple):
     cmd: np.ndarray
 
 
-def alloc_state(net: NetworkArrays, n_batch: int) -> NetworkState:
-    """Zeroed :class:`NetworkState` for ``n_batch`` simulations of ``net``'s template."""
+def alloc_state(net: NetworkArrays, n_batch: int, *, slot_major: bool = False) -> NetworkState:
+    """Zeroed :class:`NetworkState` for ``n_batch`` simulations of ``net``'s template.
+
+    ``slot_major``: rings ``(ring_len, n_batch, n_post)`` instead, the layout of
+    :mod:`neuroevo.sim.lockstep` (a sub-step's slot of consecutive rows is one
+    contiguous block).
+    """
     np_, L = net.n_post, net.ring_len
+    ring = (L, n_batch, np_) if slot_major else (n_batch, np_, L)
     return NetworkState(
         phase=np.zeros((n_batch, net.n_in)), v=np.zeros((n_batch, np_)),
         i_e=np.zeros((n_batch, np_)), i_i=np.zeros((n_batch, np_)),
         refr=np.zeros((n_batch, np_), dtype=np.int32),
-        ring_e=np.zeros((n_batch, np_, L)), ring_i=np.zeros((n_batch, np_, L)),
+        ring_e=np.zeros(ring), ring_i=np.zeros(ring),
         spk=np.zeros((n_batch, net.n_neurons), dtype=np.uint8),
         inc=np.zeros((n_batch, net.n_in)), cmd=np.zeros((n_batch, net.n_cmd)),
     )

@@ -38,7 +38,7 @@ import numpy as np
 from core.errors import UserError
 from neuroevo.sim.tasks import Episodes, TaskBase, make_task
 
-__all__ = ["Metrics", "evaluate", "numba_threads", "METRIC_FIELDS"]
+__all__ = ["Metrics", "evaluate", "numba_threads", "METRIC_FIELDS", "KERNELS", "kernel_function"]
 
 #: The arrays of :class:`Metrics`, in order (all with leading axes ``(n_pop, n_episodes)``).
 METRIC_FIELDS = ("error_rms", "overshoot", "spikes_per_mu", "desens", "pain", "effort",
@@ -188,9 +188,29 @@ def trace_dict(trace_rows: np.ndarray, n_mu: int, n_sens: int, n_in: int, dt: fl
     return out
 
 
+#: The closed-loop kernels :func:`evaluate` can run; both give the same bits.  ``lockstep``
+#: (the default): :mod:`neuroevo.sim.lockstep`, blocks of pairs stepped together; ``pair``:
+#: :mod:`neuroevo.sim.closed_loop`, one pair at a time (the reference; benchmarks time both).
+KERNELS = ("lockstep", "pair")
+
+
+def kernel_function(name: str):
+    """The ``run_closed_loop``-compatible function of kernel ``name`` (one of :data:`KERNELS`)."""
+    if name == "lockstep":
+        from neuroevo.sim.lockstep import run_lockstep
+
+        return run_lockstep
+    if name == "pair":
+        from neuroevo.sim.closed_loop import run_closed_loop
+
+        return run_closed_loop
+    raise UserError(f"kernel: expected one of {', '.join(KERNELS)}, got {name!r}")
+
+
 def evaluate(genomes, encoding, task, plant_params, seed: int, generation: int, *,
              index_offset: int = 0, trace_individuals: Sequence[int] | None = None,
-             threads: int | None = None, noise_sigma: float | None = None) -> Metrics:
+             threads: int | None = None, noise_sigma: float | None = None,
+             kernel: str = "lockstep") -> Metrics:
     """Score ``genomes`` ``(n_pop, n_genes)`` float64 on ``task``'s episodes of ``generation``.
 
     Parameters
@@ -206,14 +226,14 @@ def evaluate(genomes, encoding, task, plant_params, seed: int, generation: int, 
     threads : numba threads for this call (restored after); None: leave as is.
     noise_sigma : relative encoder-rate noise s.d. (0: deterministic encoders);
         None (the default) takes the task's ``encoder_noise_sigma``.
+    kernel : ``"lockstep"`` (default) or ``"pair"`` (:data:`KERNELS`): the same bits.
 
     Returns
     -------
     :class:`Metrics` with arrays ``(n_pop, n_episodes)`` (``spikes_per_mu``: ``(.., n_mu)``).
     Bad input raises :class:`core.errors.UserError`; diverging controllers never raise.
     """
-    from neuroevo.sim.closed_loop import run_closed_loop
-
+    run_closed_loop = kernel_function(kernel)
     task = make_task(task)
     if noise_sigma is None:
         noise_sigma = task.encoder_noise_sigma

@@ -1,0 +1,700 @@
+"""The lockstep closed-loop kernel (issue 12): blocks of pairs stepped together, same bits, less time.
+
+It computes exactly what :mod:`neuroevo.sim.closed_loop` computes (the per-pair
+kernel, kept as the reference): every metric, spike count, divergence flag and
+trace column is bit-identical, for every encoding option and task (tested), and
+:func:`run_lockstep` takes the same arguments as ``run_closed_loop``.
+
+Layout.  The (individual, episode) pairs ``q = individual * n_ep + episode``
+are cut into blocks of :data:`BLOCK` consecutive pairs; a ``prange`` runs the
+blocks, and a block steps its lanes (pairs) together:
+
+- **Network sub-steps run over the whole block at once.**  The per-pair state
+  rows of a block are contiguous (``v[q0:q0 + B]`` is ``(B, n_post)``), and so
+  are the LIF factors, repeated per pair (:class:`LaneParams`); the encoder
+  and LIF updates are single branch-free loops over ``B * n_in`` and
+  ``B * n_post`` elements that LLVM vectorises.  Each element gets exactly the
+  operations of :func:`genomes.encoders.encoder_step` /
+  :func:`genomes.neurons.lif_step`, in their order: the branches became
+  selects, and the membrane update of a refractory neuron is computed and
+  thrown away.  (numba emits no fast-math and LLVM contracts nothing into
+  FMAs without it: the generated code has no ``vfmadd``; checked.)  One loop
+  per block instead of one per pair is the point: the runtime aliasing checks
+  and loop set-up LLVM emits for every vectorised loop (a few dozen pointer
+  comparisons for the dozen arrays of the LIF loop) are paid once per block.
+- **The delay rings are slot-major**, ``(ring_len, n_pairs, n_post)``: the
+  sub-step's slot of a whole block is one contiguous ``(B, n_post)`` row for
+  the LIF loop to read and clear, and one pair's slot row is contiguous for
+  delivery.
+- **Spike delivery is event-driven, per lane** (about 1.5 presynaptic spikes
+  per pair and sub-step in a random network).  A spike whose synapses share
+  one delay (every synapse of the default encoding; any presynaptic neuron
+  when delays are not evolved) adds a whole precomputed row to one ring slot,
+  ``ring_e[s] += w_exc[j]``, ``ring_i[s] += w_inh[j]``, with
+  ``w_exc = w if w > 0 else +0.0`` and ``w_inh = w if w < 0 (or NaN) else -0.0``.
+  Adding ``+0.0`` to an excitatory cell (which only ever holds +0.0 or sums of
+  positive weights, never -0.0) and ``-0.0`` to any double leaves it unchanged
+  to the bit, so every cell receives the same non-zero additions in the same
+  order (presynaptic index ascending) as the per-pair kernel's branchy loop.
+  A presynaptic neuron with mixed delays takes that loop, unchanged.  The
+  spiking neurons are listed by a branch-free scan.
+- **The plant and the metrics stay per lane**: :func:`plant.step.plant_step`
+  unchanged (its unit loop is already SIMD across units; its fixed part calls
+  libm's sin, cos, expm1 and sqrt, whose bits a vector version would not
+  reproduce), then the per-pair kernel's metric updates, in its order.
+- **Per-lane masks**: a lane that diverges stops (its outputs are final, as in
+  the per-pair kernel), and its network is parked at rest with zero input so
+  that it costs little and spikes never; the block ends when every lane has.
+  All lanes of a block share ``n_steps``.
+
+Nothing couples lanes, so results do not depend on :data:`BLOCK`, the thread
+count or the batch split (tested with several block sizes).
+
+Arguments travel as typed bundles (NamedTuples): :class:`plant.PlantArrays`,
+:class:`genomes.NetworkArrays`, :class:`LaneParams`, :class:`EpisodeArrays`,
+:class:`PairState`, :class:`KernelOutputs`.  numba 0.68 drops writes made
+through a NamedTuple field directly in a ``prange`` body (``parallel=True``),
+so the ``prange`` loop only calls :func:`_run_block`, which writes through the
+fields of the bundles it receives (a compiled function of its own: the writes
+land).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit, prange
+
+from core.jit import law, law_inline, parallel_and_serial  # first: the numba cache folder keyed by the code version
+from genomes.encoders import command_rates, encoder_increments
+from genomes.network import NetworkArrays, alloc_state, or_motor_pulses
+from neuroevo.sim.closed_loop import (
+    METRIC_NAMES, N_METRICS, OMEGA_MAX, OVERSHOOT_JUMP_RAD, RANGE_TOL, M_CONTACT, M_DESENS,
+    M_EFFORT, M_ERR, M_FORCE_CV, M_LIMIT, M_OVER, M_PAIN, M_WITHDRAW, trace_columns,
+)
+from plant.layout import (
+    JS_CONTACT_F, JS_LIMIT, JS_OMEGA, JS_THETA, JS_TORQUE_EXT, MO_FORCE, MO_LENGTH, MO_VELOCITY,
+    MS_C0, MS_QC, MS_TSEC, N_SENS, NJS, NMO, NMS, PJ_DT, PJ_OBS_ANGLE, PJ_OBS_DIR, PJ_OBS_ON,
+    PJ_RATE_MAX, PMU_C0_NOM, S_NOC_0, S_NOC_PI,
+)
+from plant.params import PlantArrays
+from plant.step import plant_init, plant_step
+
+__all__ = ["BLOCK", "LaneParams", "EpisodeArrays", "PairState", "KernelOutputs", "lane_params",
+           "run_lockstep"]
+
+#: Pairs per lockstep block.  The default network has 32 LIF neurons, so a block's LIF
+#: loop is 8 x 32 = 256 doubles: 32 AVX-512 registers of 8 doubles (LLVM emits 4-wide
+#: AVX2-width vectors here, interleaved 2), long enough that the per-loop set-up and
+#: aliasing checks cost little; larger blocks gained nothing measurable (see
+#: docs/architecture.md) and make the ragged last block of a small batch idler.
+BLOCK = 8
+
+_KNOWN_METRICS = ("error_rms", "overshoot", "desens", "pain", "effort", "contact", "withdrawal",
+                  "limit", "force_cv", "effort_energy")
+assert set(METRIC_NAMES) <= set(_KNOWN_METRICS) and N_METRICS == len(METRIC_NAMES), \
+    "closed_loop's metrics changed: compute the new ones in _lane_after_net / _lane_outputs too"
+#: column of effort_energy in ``scal``, or -1 while closed_loop does not define it
+M_EFFORT_ENERGY = METRIC_NAMES.index("effort_energy") if "effort_energy" in METRIC_NAMES else -1
+
+# trace column starts, by name, in the order of trace_columns (one definition of the layout)
+_TRACE_NAMES = tuple(trace_columns(1, 1))
+(TC_THETA, TC_OMEGA, TC_TARGET, TC_CONTACT_F, TC_EXT_TORQUE, TC_LIMIT, TC_LENGTH, TC_VELOCITY,
+ TC_FORCE, TC_QC, TC_C0, TC_TSEC, TC_PULSES, TC_MN_SPIKES, TC_IN_SPIKES, TC_AFFERENTS) = (
+    _TRACE_NAMES.index(n) for n in (
+        "theta", "omega", "target", "contact_force", "ext_torque", "limit", "length", "velocity",
+        "force", "q_c", "c0", "t_sec", "pulses", "mn_spikes", "in_spikes", "afferents"))
+assert len(_TRACE_NAMES) == 16, "trace_columns changed: name its new columns here"
+
+# per-lane metric accumulators: floats (facc) and integers (iacc), one row per lane
+(F_ERR2, F_OVER, F_SEG_OVER, F_SEG_DIR, F_DESENS, F_PAIN, F_WITHDRAW, F_PREV_TGT,
+ F_MU1, F_M21, F_MU2, F_M22, F_ENERGY, F_C0_TOTAL) = range(14)
+NF = 14
+(I_ERR, I_PULSES, I_CONTACT, I_LIMIT, I_TOUCHED, I_WITHDRAW, I_ALIVE, I_BAD) = range(8)
+NI = 8
+
+
+class LaneParams(NamedTuple):
+    """Network arrays laid out for lanes.
+
+    Per pair (row ``q``; the individual's row of ``NetworkArrays`` repeated for each of
+    its episodes, so that a block's rows are contiguous): ``decay_m``, ``bias_term``,
+    ``prop_e``, ``prop_i``, ``theta`` ``(n_pairs, n_post)`` float64.
+    Per individual: ``w_exc`` ``(n_pop, n_pre, n_post)`` float64, ``w`` where ``w > 0``,
+    else ``+0.0`` [mV]; ``w_inh`` the same, ``w`` where ``w < 0`` or NaN, else ``-0.0``;
+    ``row_delay`` ``(n_pop, n_pre)`` int32, the delay [sub-steps] shared by every synapse
+    of presynaptic neuron ``j``, or 0 when its delays differ (then delivery walks
+    ``w``/``delay`` synapse by synapse).
+    """
+
+    decay_m: np.ndarray
+    bias_term: np.ndarray
+    prop_e: np.ndarray
+    prop_i: np.ndarray
+    theta: np.ndarray
+    w_exc: np.ndarray
+    w_inh: np.ndarray
+    row_delay: np.ndarray
+
+
+class EpisodeArrays(NamedTuple):
+    """The episodes every individual runs (shared by the population).
+
+    ``theta0``, ``omega0`` ``(n_ep,)`` [rad, rad/s]; ``target``, ``ext`` ``(n_ep, n_steps)``
+    [rad, N m]; ``settle`` first step of the error window; ``noise``
+    ``(n_pairs, n_steps, n_in)`` relative encoder noise (``(1, 1, n_in)`` zeros when
+    ``has_noise`` is False).
+    """
+
+    theta0: np.ndarray
+    omega0: np.ndarray
+    target: np.ndarray
+    ext: np.ndarray
+    settle: int
+    noise: np.ndarray
+    has_noise: bool
+
+
+class PairState(NamedTuple):
+    """State rows of every pair (row ``q``), allocated once per call.
+
+    Plant (``plant.layout``): ``js (n_pairs, NJS)``, ``ms (n_pairs, NMS, n_mu)``,
+    ``mo (n_pairs, 2, NMO)``, ``sens (n_pairs, N_SENS)``, ``pulses (n_pairs, n_mu)`` uint8.
+    Network (the arrays of :func:`genomes.network.alloc_state`): ``phase, inc
+    (n_pairs, n_in)``, ``cmd (n_pairs, n_cmd)``, ``v, i_e, i_i (n_pairs, n_post)``,
+    ``refr (n_pairs, n_post)`` int32; the rings slot-major ``ring_e, ring_i
+    (ring_len, n_pairs, n_post)``; this sub-step's spikes ``spk_in (n_pairs, n_in)`` and
+    ``spk_post (n_pairs, n_post)`` uint8.  Scratch: ``fired (n_pairs, n_pre)`` int32 (the
+    spiking presynaptic neurons of a sub-step), ``facc (n_pairs, NF)`` / ``iacc (n_pairs,
+    NI)`` the metric accumulators.
+    """
+
+    js: np.ndarray
+    ms: np.ndarray
+    mo: np.ndarray
+    sens: np.ndarray
+    pulses: np.ndarray
+    phase: np.ndarray
+    inc: np.ndarray
+    cmd: np.ndarray
+    v: np.ndarray
+    i_e: np.ndarray
+    i_i: np.ndarray
+    refr: np.ndarray
+    ring_e: np.ndarray
+    ring_i: np.ndarray
+    spk_in: np.ndarray
+    spk_post: np.ndarray
+    fired: np.ndarray
+    facc: np.ndarray
+    iacc: np.ndarray
+
+
+class KernelOutputs(NamedTuple):
+    """What the kernel writes: ``scal (n_pop, n_ep, N_METRICS)`` (columns ``METRIC_NAMES``),
+    ``spikes_mu (n_pop, n_ep, n_mu)`` int64, ``diverged (n_pop, n_ep)`` bool, and with
+    ``record`` the trace ``(n_pairs, n_steps, n_cols)`` (columns ``trace_columns``;
+    ``(1, 1, n_cols)`` unused otherwise); ``tcol`` the column starts of the trace fields
+    in ``trace_columns`` order (int64)."""
+
+    scal: np.ndarray
+    spikes_mu: np.ndarray
+    diverged: np.ndarray
+    record: bool
+    trace: np.ndarray
+    tcol: np.ndarray
+
+
+def lane_params(net: NetworkArrays, n_ep: int) -> LaneParams:
+    """The :class:`LaneParams` of ``net`` for ``n_ep`` episodes each (pure NumPy copies, no rounding)."""
+    rep = {f: np.ascontiguousarray(np.repeat(np.asarray(getattr(net, f), dtype=np.float64), n_ep, axis=0))
+           for f in ("decay_m", "bias_term", "prop_e", "prop_i", "theta")}
+    w = np.ascontiguousarray(net.w, dtype=np.float64)
+    d = np.ascontiguousarray(net.delay, dtype=np.int32)
+    w_exc = np.where(w > 0.0, w, 0.0)
+    w_inh = np.where((w != 0.0) & ~(w > 0.0), w, -0.0)
+    if d.shape[2] > 0:
+        uniform = np.all(d == d[:, :, :1], axis=2)
+        row_delay = np.where(uniform, d[:, :, 0], 0).astype(np.int32)
+    else:
+        row_delay = np.ones(d.shape[:2], dtype=np.int32)
+    return LaneParams(**rep, w_exc=np.ascontiguousarray(w_exc), w_inh=np.ascontiguousarray(w_inh),
+                      row_delay=np.ascontiguousarray(row_delay))
+
+
+# ---------------------------------------------------------------- block-wide network loops
+
+@law_inline
+def _encoders(inc, phase, spk):
+    """Every encoder of a block, one sub-step: :func:`genomes.encoders.encoder_step` as selects.
+
+    Flat ``(B * n_in,)`` views.
+    """
+    for j in range(inc.shape[0]):
+        p = phase[j] + inc[j]
+        f = p >= 1.0
+        r = p - 1.0
+        r = 1.0 if r > 1.0 else r
+        phase[j] = r if f else p
+        spk[j] = 1 if f else 0
+
+
+@law_inline
+def _lif(v, i_e, i_i, refr, re, ri, spk, decay_m, bias_term, prop_e, prop_i, theta,
+         decay_e, decay_i, v_reset, n_ref):
+    """Every LIF neuron of a block, one sub-step: :func:`genomes.neurons.lif_step` as selects.
+
+    Flat ``(B * n_post,)`` views; ``re``, ``ri`` this sub-step's ring slot (delivered, cleared).
+    """
+    for i in range(v.shape[0]):
+        ie = i_e[i] + re[i]
+        ii = i_i[i] + ri[i]
+        re[i] = 0.0
+        ri[i] = 0.0
+        r = refr[i]
+        vi = v[i] * decay_m[i] + bias_term[i] + ie * prop_e[i] + ii * prop_i[i]
+        held = r > 0
+        fire = (not held) and vi >= theta[i]
+        v[i] = v_reset if (held or fire) else vi
+        refr[i] = (r - 1) if held else (n_ref if fire else r)
+        i_e[i] = ie * decay_e
+        i_i[i] = ii * decay_i
+        spk[i] = 1 if fire else 0
+
+
+@law_inline
+def _deliver(slot, q, spk_in, spk_post, fired, w_exc, w_inh, row_delay, w, delay, ring_e, ring_i):
+    """Schedule pair ``q``'s presynaptic spikes of this sub-step into its rings at ``slot + delay``.
+
+    ``spk_in (n_in,)``, ``spk_post (n_post,)`` the pair's spikes; ``fired (n_pre,)`` scratch;
+    the individual's rows ``w_exc, w_inh, w, delay (n_pre, n_post)``, ``row_delay (n_pre,)``;
+    ``ring_e, ring_i (ring_len, n_pairs, n_post)``.  Same additions, same order, as
+    :func:`genomes.network.network_substep`.
+    """
+    n_in = spk_in.shape[0]
+    n_pre = w.shape[0]
+    n_post = w.shape[1]
+    L = ring_e.shape[0]
+    n_f = 0
+    for j in range(n_in):  # branch-free list of the spiking presynaptic neurons, ascending
+        fired[n_f] = j
+        n_f += spk_in[j]
+    for j in range(n_in, n_pre):
+        fired[n_f] = j
+        n_f += spk_post[j - n_in]
+    for a in range(n_f):
+        j = fired[a]
+        d = row_delay[j]
+        if d > 0:  # one delay for the whole row: two vector adds of precomputed rows
+            s = slot + d
+            if s >= L:
+                s -= L
+            re = ring_e[s, q]
+            ri = ring_i[s, q]
+            we = w_exc[j]
+            wi = w_inh[j]
+            for i in range(n_post):
+                re[i] += we[i]
+                ri[i] += wi[i]
+        else:  # mixed delays: synapse by synapse, as genomes.network.network_substep
+            for i in range(n_post):
+                wij = w[j, i]
+                if wij != 0.0:
+                    s = slot + delay[j, i]
+                    if s >= L:
+                        s -= L
+                    if wij > 0.0:
+                        ring_e[s, q, i] += wij
+                    else:
+                        ring_i[s, q, i] += wij
+
+
+@law_inline
+def _net_bad(v, i_e, i_i):
+    """True when any membrane potential or synaptic current of a pair is not finite."""
+    bad = False
+    for i in range(v.shape[0]):
+        bad |= not (math.isfinite(v[i]) and math.isfinite(i_e[i]) and math.isfinite(i_i[i]))
+    return bad
+
+
+# ---------------------------------------------------------------- per-lane parts of a step
+
+@law_inline
+def _lane_before_net(step, tg, q, net, ep, st, out, tr):
+    """Pair ``q`` before the step's sub-steps: overshoot segments, encoder increments, pulses."""
+    js, fa = st.js[q], st.facc[q]
+    th_start = js[JS_THETA]
+    if step == 0 or abs(tg - fa[F_PREV_TGT]) > OVERSHOOT_JUMP_RAD:
+        if fa[F_SEG_OVER] > fa[F_OVER]:
+            fa[F_OVER] = fa[F_SEG_OVER]
+        fa[F_SEG_OVER] = 0.0
+        d = tg - th_start
+        fa[F_SEG_DIR] = 1.0 if d > 0.0 else (-1.0 if d < 0.0 else 0.0)
+    fa[F_PREV_TGT] = tg
+    cmd = st.cmd[q]
+    command_rates(tg, net.cmd_centers, net.cmd_width, net.cmd_rate_max, net.cmd_rate_base, cmd)
+    if ep.has_noise:
+        encoder_increments(st.sens[q], cmd, net.dt_n, ep.noise[q, step], st.inc[q])
+    else:
+        encoder_increments(st.sens[q], cmd, net.dt_n, ep.noise[0, 0], st.inc[q])
+    pulses = st.pulses[q]
+    for m in range(pulses.shape[0]):
+        pulses[m] = 0
+    if out.record:
+        tcol = out.tcol
+        for m in range(pulses.shape[0]):
+            tr[step, tcol[TC_MN_SPIKES] + m] = 0.0
+        for j in range(st.inc.shape[1]):
+            tr[step, tcol[TC_IN_SPIKES] + j] = 0.0
+
+
+@law_inline
+def _park(q, v_reset, st):
+    """Stop lane ``q``: network at rest with no input (no spikes, no work for delivery)."""
+    st.inc[q][:] = 0.0
+    st.phase[q][:] = 0.0
+    st.v[q][:] = v_reset
+    st.i_e[q][:] = 0.0
+    st.i_i[q][:] = 0.0
+    st.refr[q][:] = 0
+    for s in range(st.ring_e.shape[0]):
+        st.ring_e[s, q][:] = 0.0
+        st.ring_i[s, q][:] = 0.0
+    st.iacc[q, I_ALIVE] = 0
+
+
+@law_inline
+def _lane_after_net(step, tg, ext_torque, q, plant, ep, st, out, tr):
+    """Pair ``q`` after the step's sub-steps: network check, plant step, divergence, metrics.
+
+    Returns False when the pair diverged at this step (its accumulators then say so).
+    """
+    pj, pmu, pm = plant.pj, plant.pmu, plant.pm
+    js, ms, mo, sens, pulses = st.js[q], st.ms[q], st.mo[q], st.sens[q], st.pulses[q]
+    fa, ia = st.facc[q], st.iacc[q]
+    if _net_bad(st.v[q], st.i_e[q], st.i_i[q]):
+        ia[I_BAD] = 1
+        return False
+    plant_step(pj, pmu, pm, js, ms, mo, sens, pulses, ext_torque)
+    th = js[JS_THETA]
+    om = js[JS_OMEGA]
+    if (not (math.isfinite(th) and math.isfinite(om)) or abs(om) > OMEGA_MAX
+            or th < -RANGE_TOL or th > math.pi + RANGE_TOL):
+        ia[I_BAD] = 1
+        return False
+    bad = False
+    for j in range(sens.shape[0]):
+        if not math.isfinite(sens[j]):
+            bad = True
+    if bad:
+        ia[I_BAD] = 1
+        return False
+    # metrics, in the per-pair kernel's order
+    n_mu = pmu.shape[1]
+    dth = th - tg
+    if step >= ep.settle:
+        fa[F_ERR2] += dth * dth
+        ia[I_ERR] += 1
+        n_err = ia[I_ERR]
+        f1 = mo[0, MO_FORCE]
+        d1 = f1 - fa[F_MU1]
+        fa[F_MU1] += d1 / n_err
+        fa[F_M21] += d1 * (f1 - fa[F_MU1])
+        f2 = mo[1, MO_FORCE]
+        d2 = f2 - fa[F_MU2]
+        fa[F_MU2] += d2 / n_err
+        fa[F_M22] += d2 * (f2 - fa[F_MU2])
+    x = fa[F_SEG_DIR] * dth
+    if x > fa[F_SEG_OVER]:
+        fa[F_SEG_OVER] = x
+    desens = fa[F_DESENS]
+    n_pulses = ia[I_PULSES]
+    energy = fa[F_ENERGY]
+    for u in range(n_mu):
+        c0n = pmu[PMU_C0_NOM, u]
+        if c0n > 0.0:
+            desens += 1.0 - ms[MS_C0, u] / c0n
+        n_pulses += pulses[u]
+        if pulses[u] != 0:
+            energy += c0n
+    fa[F_DESENS] = desens
+    ia[I_PULSES] = n_pulses
+    fa[F_ENERGY] = energy
+    rate_max = pj[PJ_RATE_MAX]
+    if rate_max > 0.0:
+        pn = (sens[S_NOC_PI] + sens[S_NOC_0]) / rate_max
+        fa[F_PAIN] += pn if pn < 1.0 else 1.0
+    if js[JS_CONTACT_F] > 0.0:
+        ia[I_CONTACT] += 1
+        ia[I_TOUCHED] = 1
+    if js[JS_LIMIT] != 0.0:
+        ia[I_LIMIT] += 1
+    if ia[I_TOUCHED] != 0 and pj[PJ_OBS_ON] != 0.0:
+        fa[F_WITHDRAW] += -pj[PJ_OBS_DIR] * (th - pj[PJ_OBS_ANGLE])
+        ia[I_WITHDRAW] += 1
+    if out.record:
+        tcol = out.tcol
+        tr[step, tcol[TC_THETA]] = th
+        tr[step, tcol[TC_OMEGA]] = om
+        tr[step, tcol[TC_TARGET]] = tg
+        tr[step, tcol[TC_CONTACT_F]] = js[JS_CONTACT_F]
+        tr[step, tcol[TC_EXT_TORQUE]] = js[JS_TORQUE_EXT]
+        tr[step, tcol[TC_LIMIT]] = js[JS_LIMIT]
+        for mm in range(2):
+            tr[step, tcol[TC_LENGTH] + mm] = mo[mm, MO_LENGTH]
+            tr[step, tcol[TC_VELOCITY] + mm] = mo[mm, MO_VELOCITY]
+            tr[step, tcol[TC_FORCE] + mm] = mo[mm, MO_FORCE]
+        for u in range(n_mu):
+            tr[step, tcol[TC_QC] + u] = ms[MS_QC, u]
+            tr[step, tcol[TC_C0] + u] = ms[MS_C0, u]
+            tr[step, tcol[TC_TSEC] + u] = ms[MS_TSEC, u]
+            tr[step, tcol[TC_PULSES] + u] = pulses[u]
+        for j in range(sens.shape[0]):
+            tr[step, tcol[TC_AFFERENTS] + j] = sens[j]
+    return True
+
+
+@law_inline
+def _lane_outputs(q, n_ep, n_steps, n_mu, dt, st, out):
+    """Write pair ``q``'s metrics (the per-pair kernel's final formulas)."""
+    k = q // n_ep
+    e = q % n_ep
+    fa, ia = st.facc[q], st.iacc[q]
+    scal = out.scal
+    over = fa[F_OVER]
+    if fa[F_SEG_OVER] > over:
+        over = fa[F_SEG_OVER]
+    if ia[I_BAD] != 0:
+        scal[k, e, M_ERR] = math.pi
+        scal[k, e, M_OVER] = math.pi
+        scal[k, e, M_DESENS] = 1.0
+        scal[k, e, M_PAIN] = 1.0
+        scal[k, e, M_EFFORT] = 1.0
+        scal[k, e, M_CONTACT] = n_steps * dt
+        scal[k, e, M_WITHDRAW] = -math.pi
+        scal[k, e, M_LIMIT] = 1.0
+        scal[k, e, M_FORCE_CV] = 1.0
+        if M_EFFORT_ENERGY >= 0:
+            scal[k, e, M_EFFORT_ENERGY] = 1.0
+        out.diverged[k, e] = True
+        return
+    n_err = ia[I_ERR]
+    n_withdraw = ia[I_WITHDRAW]
+    scal[k, e, M_ERR] = math.sqrt(fa[F_ERR2] / n_err) if n_err > 0 else 0.0
+    scal[k, e, M_OVER] = over
+    norm = 1.0 / (n_mu * n_steps) if n_mu > 0 else 0.0
+    scal[k, e, M_DESENS] = fa[F_DESENS] * norm
+    scal[k, e, M_PAIN] = fa[F_PAIN] / n_steps
+    scal[k, e, M_EFFORT] = ia[I_PULSES] * norm
+    scal[k, e, M_CONTACT] = ia[I_CONTACT] * dt
+    scal[k, e, M_WITHDRAW] = fa[F_WITHDRAW] / n_withdraw if n_withdraw > 0 else 0.0
+    scal[k, e, M_LIMIT] = ia[I_LIMIT] / n_steps
+    f_cv = 0.0
+    f_den = fa[F_MU1] + fa[F_MU2]
+    if n_err > 0 and f_den != 0.0:
+        f_cv = (math.sqrt(fa[F_M21] / n_err) + math.sqrt(fa[F_M22] / n_err)) / f_den
+    scal[k, e, M_FORCE_CV] = f_cv
+    if M_EFFORT_ENERGY >= 0:
+        c0_total = fa[F_C0_TOTAL]
+        scal[k, e, M_EFFORT_ENERGY] = (fa[F_ENERGY] / (c0_total * n_steps) if c0_total > 0.0
+                                       else 0.0)
+    out.diverged[k, e] = False
+
+
+# ---------------------------------------------------------------- one block
+
+@law
+def _run_block(q0, q1, plant, net, lp, ep, st, out):
+    """Simulate pairs ``q0 .. q1 - 1`` in lockstep to the end of their episodes."""
+    pj, pmu, pm = plant.pj, plant.pmu, plant.pm
+    n_ep = ep.target.shape[0]
+    n_steps = ep.target.shape[1]
+    n_mu = pmu.shape[1]
+    n_in = st.inc.shape[1]
+    n_post = st.v.shape[1]
+    nb = q1 - q0
+    substeps = net.substeps
+    decay_e, decay_i, v_reset, n_ref = net.decay_e, net.decay_i, net.v_reset, net.n_ref
+    n_inter = n_post - n_mu
+    dt = pj[PJ_DT]
+    record = out.record
+    tcol = out.tcol
+    L = st.ring_e.shape[0]
+    # the block's rows as flat views (contiguous: consecutive pairs)
+    phase = st.phase[q0:q1].reshape(nb * n_in)
+    inc = st.inc[q0:q1].reshape(nb * n_in)
+    spk_in = st.spk_in[q0:q1].reshape(nb * n_in)
+    v = st.v[q0:q1].reshape(nb * n_post)
+    i_e = st.i_e[q0:q1].reshape(nb * n_post)
+    i_i = st.i_i[q0:q1].reshape(nb * n_post)
+    refr = st.refr[q0:q1].reshape(nb * n_post)
+    spk_post = st.spk_post[q0:q1].reshape(nb * n_post)
+    dm = lp.decay_m[q0:q1].reshape(nb * n_post)
+    bt = lp.bias_term[q0:q1].reshape(nb * n_post)
+    pe = lp.prop_e[q0:q1].reshape(nb * n_post)
+    pi = lp.prop_i[q0:q1].reshape(nb * n_post)
+    th = lp.theta[q0:q1].reshape(nb * n_post)
+
+    for q in range(q0, q1):
+        e = q % n_ep
+        plant_init(pj, pmu, pm, ep.theta0[e], ep.omega0[e], st.js[q], st.ms[q], st.mo[q], st.sens[q])
+        st.facc[q][:] = 0.0
+        st.iacc[q][:] = 0
+        st.iacc[q, I_ALIVE] = 1
+        c0_total = 0.0
+        for u in range(n_mu):
+            c0_total += pmu[PMU_C0_NOM, u]
+        st.facc[q, F_C0_TOTAL] = c0_total
+        smu = out.spikes_mu[q // n_ep, e]
+        for m in range(n_mu):
+            smu[m] = 0
+    # network at rest (genomes.network.network_reset, block-wide)
+    phase[:] = 0.0
+    v[:] = v_reset
+    i_e[:] = 0.0
+    i_i[:] = 0.0
+    refr[:] = 0
+    spk_in[:] = 0
+    spk_post[:] = 0
+    for s in range(L):
+        st.ring_e[s, q0:q1] = 0.0
+        st.ring_i[s, q0:q1] = 0.0
+    n_alive = nb
+    t_sub = 0
+    for step in range(n_steps):
+        for q in range(q0, q1):
+            if st.iacc[q, I_ALIVE] != 0:
+                e = q % n_ep
+                tr = out.trace[q] if record else out.trace[0]
+                _lane_before_net(step, ep.target[e, step], q, net, ep, st, out, tr)
+        for s in range(substeps):
+            slot = t_sub % L
+            _encoders(inc, phase, spk_in)
+            _lif(v, i_e, i_i, refr, st.ring_e[slot, q0:q1].reshape(nb * n_post),
+                 st.ring_i[slot, q0:q1].reshape(nb * n_post), spk_post,
+                 dm, bt, pe, pi, th, decay_e, decay_i, v_reset, n_ref)
+            for q in range(q0, q1):
+                if st.iacc[q, I_ALIVE] == 0:
+                    continue
+                k = q // n_ep
+                sin_q = st.spk_in[q]
+                spost_q = st.spk_post[q]
+                _deliver(slot, q, sin_q, spost_q, st.fired[q], lp.w_exc[k], lp.w_inh[k],
+                         lp.row_delay[k], net.w[k], net.delay[k], st.ring_e, st.ring_i)
+                # seed IV.C: any spike in the step sets p(t) = 1 (motoneurons: post n_inter + m)
+                or_motor_pulses(spost_q, n_inter, st.pulses[q])
+                smu = out.spikes_mu[k, q % n_ep]
+                for m in range(n_mu):
+                    smu[m] += spost_q[n_inter + m]
+                if record:
+                    tr = out.trace[q]
+                    for m in range(n_mu):
+                        tr[step, tcol[TC_MN_SPIKES] + m] += spost_q[n_inter + m]
+                    for j in range(n_in):
+                        tr[step, tcol[TC_IN_SPIKES] + j] += sin_q[j]
+            t_sub += 1
+        for q in range(q0, q1):
+            if st.iacc[q, I_ALIVE] == 0:
+                continue
+            e = q % n_ep
+            tr = out.trace[q] if record else out.trace[0]
+            if not _lane_after_net(step, ep.target[e, step], ep.ext[e, step], q, plant, ep, st, out, tr):
+                _park(q, v_reset, st)
+                n_alive -= 1
+        if n_alive == 0:
+            break
+    for q in range(q0, q1):
+        _lane_outputs(q, n_ep, n_steps, n_mu, dt, st, out)
+
+
+def _lockstep_impl(plant, net, lp, ep, st, out, block):
+    """``prange`` over blocks of ``block`` consecutive pairs; see :func:`_run_block`."""
+    n_pairs = st.js.shape[0]
+    n_blocks = (n_pairs + block - 1) // block
+    for b in prange(n_blocks):
+        # only a call here: numba 0.68 (parallel=True) drops writes made through a
+        # NamedTuple field in the prange body itself; inside _run_block they land
+        _run_block(b * block, min((b + 1) * block, n_pairs), plant, net, lp, ep, st, out)
+
+
+# the parallel build and the serial one (tests compare the two), both cached
+_lockstep_kernel, _lockstep_kernel_serial = parallel_and_serial(_lockstep_impl)
+
+
+def _c(a, dtype):
+    return np.ascontiguousarray(a, dtype=dtype)
+
+
+_NET_ARRAYS = {"w": np.float64, "delay": np.int32, "bias": np.float64, "tau_m": np.float64,
+               "theta": np.float64, "decay_m": np.float64, "bias_term": np.float64,
+               "prop_e": np.float64, "prop_i": np.float64, "cmd_centers": np.float64}
+_NET_INTS = ("n_ref", "ring_len", "substeps", "n_sens", "n_cmd", "n_inter", "n_mu")
+_NET_FLOATS = ("decay_e", "decay_i", "v_reset", "dt_n", "cmd_width", "cmd_rate_max", "cmd_rate_base")
+
+
+def _kernel_net(net: NetworkArrays) -> NetworkArrays:
+    """``net`` with C-contiguous arrays of fixed dtypes and plain int/float scalars (one numba type)."""
+    return net._replace(**{f: _c(getattr(net, f), t) for f, t in _NET_ARRAYS.items()},
+                        **{f: int(getattr(net, f)) for f in _NET_INTS},
+                        **{f: float(getattr(net, f)) for f in _NET_FLOATS})
+
+
+def run_lockstep(net, pj, pmu, pm, theta0, omega0, target, ext_torque, settle_steps,
+                 noise=None, *, record=False, parallel=True, block=BLOCK, return_state=False):
+    """Same contract as :func:`neuroevo.sim.closed_loop.run_closed_loop`, same bits, faster.
+
+    ``net``: ``genomes.NetworkArrays`` (``n_pop`` networks); ``pj, pmu, pm``: plant
+    kernel arrays; ``theta0, omega0 (n_ep,)``; ``target, ext_torque (n_ep, n_steps)``;
+    ``noise``: optional ``(n_pop * n_ep, n_steps, n_in)``; ``block``: pairs per lockstep
+    block (results do not depend on it).  Returns ``(scalars, spikes_per_mu, diverged,
+    trace)`` as ``run_closed_loop`` does, and with ``return_state`` the final
+    :class:`PairState` fifth (for tests: the state of a pair that diverged is parked at rest).
+    """
+    plant = PlantArrays(_c(pj, np.float64), _c(pmu, np.float64), _c(pm, np.float64))
+    theta0, omega0 = _c(theta0, np.float64), _c(omega0, np.float64)
+    target, ext = _c(target, np.float64), _c(ext_torque, np.float64)
+    n_ep, n_steps = target.shape
+    if theta0.shape != (n_ep,) or omega0.shape != (n_ep,) or ext.shape != target.shape:
+        raise ValueError("theta0, omega0 must be (n_ep,) and ext_torque (n_ep, n_steps) like target")
+    n_pop, n_mu, n_in = net.n_pop, plant.pmu.shape[1], net.n_in
+    if net.n_mu != n_mu:
+        raise ValueError(f"network has {net.n_mu} motoneurons but the plant has {n_mu} motor units")
+    if net.n_sens != N_SENS:
+        raise ValueError(f"network has {net.n_sens} sensory neurons, the plant gives {N_SENS}")
+    if not (isinstance(block, (int, np.integer)) and block >= 1):
+        raise ValueError(f"block: expected an integer >= 1, got {block!r}")
+    n_pairs = n_pop * n_ep
+    if noise is None:
+        noise_a, has_noise = np.zeros((1, 1, n_in)), False
+    else:
+        noise_a = _c(noise, np.float64)
+        if noise_a.shape != (n_pairs, n_steps, n_in):
+            raise ValueError(f"noise has shape {noise_a.shape}, expected {(n_pairs, n_steps, n_in)}")
+        has_noise = True
+    knet = _kernel_net(net)
+    ep = EpisodeArrays(theta0, omega0, target, ext, int(settle_steps), noise_a, bool(has_noise))
+    ns = alloc_state(knet, n_pairs, slot_major=True)
+    L, n_post = knet.ring_len, net.n_post
+    st = PairState(np.zeros((n_pairs, NJS)), np.zeros((n_pairs, NMS, n_mu)),
+                   np.zeros((n_pairs, 2, NMO)), np.zeros((n_pairs, N_SENS)),
+                   np.zeros((n_pairs, n_mu), dtype=np.uint8),
+                   ns.phase, ns.inc, ns.cmd, ns.v, ns.i_e, ns.i_i, ns.refr,
+                   ns.ring_e, ns.ring_i,
+                   np.ascontiguousarray(ns.spk[:, :n_in]), np.ascontiguousarray(ns.spk[:, n_in:]),
+                   np.zeros((n_pairs, knet.w.shape[1]), dtype=np.int32),
+                   np.zeros((n_pairs, NF)), np.zeros((n_pairs, NI), dtype=np.int64))
+    assert st.ring_e.shape == (L, n_pairs, n_post)
+    cols = trace_columns(n_mu, n_in)
+    n_cols = cols["afferents"].stop
+    tcol = np.array([cols[name].start for name in _TRACE_NAMES], dtype=np.int64)
+    out = KernelOutputs(np.zeros((n_pop, n_ep, N_METRICS)), np.zeros((n_pop, n_ep, n_mu), dtype=np.int64),
+                        np.zeros((n_pop, n_ep), dtype=np.bool_), bool(record),
+                        np.zeros((n_pairs if record else 1, n_steps if record else 1, n_cols)), tcol)
+    kernel = _lockstep_kernel if parallel else _lockstep_kernel_serial
+    kernel(plant, knet, lane_params(knet, n_ep), ep, st, out, int(block))
+    scalars = {name: np.ascontiguousarray(out.scal[:, :, i]) for i, name in enumerate(METRIC_NAMES)}
+    res = (scalars, out.spikes_mu, out.diverged, (out.trace if record else None))
+    return res + (st,) if return_state else res
