@@ -19,16 +19,6 @@ from neuroevo.cli import main
 HERE = pathlib.Path(__file__).resolve().parent
 CORPUS = sorted((HERE / "bad_inputs").glob("*.yaml"))
 
-TINY = """\
-name: tiny
-seed: 2
-population: 6
-generations: 2
-encoding: {name: direct, params: {n_cmd: 2, n_inter: 2}}
-task: {name: hold, episodes: 1, duration_s: 0.5, settle_s: 0.2}
-"""
-
-
 def _fails(capsys, argv, expect):
     code = main([str(a) for a in argv])
     err = capsys.readouterr().err
@@ -78,9 +68,8 @@ def test_bad_cli_usage_is_one_line(capsys):
 
 
 @pytest.fixture()
-def run_dir(tmp_path):
-    exp = tmp_path / "tiny.yaml"
-    exp.write_text(TINY)
+def run_dir(tmp_path, tiny_experiment):
+    exp = tiny_experiment()
     assert main(["run", str(exp), "--out", str(tmp_path / "run"), "--no-progress"]) == 0
     return tmp_path / "run"
 
@@ -107,9 +96,8 @@ def test_foreign_checkpoint_file(capsys, run_dir):
     _fails(capsys, ["resume", run_dir, "--generations", "4"], "not a neuroevo checkpoint")
 
 
-def test_checkpoint_of_another_run(capsys, tmp_path, run_dir):
-    other = tmp_path / "other.yaml"
-    other.write_text(TINY.replace("seed: 2", "seed: 3"))
+def test_checkpoint_of_another_run(capsys, tmp_path, run_dir, tiny_experiment):
+    other = tiny_experiment("other.yaml", seed=3)
     assert main(["run", str(other), "--out", str(tmp_path / "other"), "--no-progress"]) == 0
     # move the other run's checkpoints into this run folder
     for _, p in ck.list_checkpoints(run_dir):
@@ -121,14 +109,13 @@ def test_checkpoint_of_another_run(capsys, tmp_path, run_dir):
            "resume refused: config changed since the checkpoint: seed: 3 -> 2")
 
 
-def test_genome_file_of_wrong_encoding(capsys, tmp_path):
+def test_genome_file_of_wrong_encoding(capsys, tmp_path, tiny_experiment):
     import genomes
     from genomes import io as gio
     enc = genomes.make_encoding("direct", n_cmd=2, n_inter=3)
     g = tmp_path / "g.json"
     gio.save_genome(g, enc, enc.random_genomes(np.random.default_rng(0), 1)[0])
-    exp = tmp_path / "seeded.yaml"
-    exp.write_text(TINY + f"initial_genomes: {g}\n")
+    exp = tiny_experiment("seeded.yaml", initial_genomes=str(g))
     _fails(capsys, ["run", exp, "--out", tmp_path / "r"], "initial_genomes:")
     assert not (tmp_path / "r").exists()
     capsys.readouterr()
@@ -137,11 +124,10 @@ def test_genome_file_of_wrong_encoding(capsys, tmp_path):
     assert code == 2 and "n_inter" in err and "but the experiment uses" in err
 
 
-def test_malformed_genome_file(capsys, tmp_path):
+def test_malformed_genome_file(capsys, tmp_path, tiny_experiment):
     g = tmp_path / "g.json"
     g.write_text('{"format": "neuroevo-genome", "version": 1, "kind": "single"')
-    exp = tmp_path / "seeded.yaml"
-    exp.write_text(TINY + f"initial_genomes: {g}\n")
+    exp = tiny_experiment("seeded.yaml", initial_genomes=str(g))
     _fails(capsys, ["run", exp, "--out", tmp_path / "r"], "not valid JSON")
 
 

@@ -9,17 +9,16 @@ from neuroevo.config import load_experiment
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 EXPERIMENTS = sorted((ROOT / "experiments").glob("*.yaml"))
-TASKS = {"hold", "reach", "track", "perturb", "withdraw"}
 
 SHRINK = ["--set", "population=8", "--set", "task.episodes=1", "--set", "task.duration_s=1.0",
           "--set", "task.settle_s=0.2", "--no-progress"]
 
 
-def test_one_experiment_per_task_and_a_demo():
+def test_one_experiment_per_task_and_a_demo(task_name):
+    """experiments/<task>.yaml for every registered task (neuroevo.sim.tasks.TASKS)."""
     names = {p.stem for p in EXPERIMENTS}
-    assert "demo" in names and TASKS <= names
-    for t in TASKS:
-        assert load_experiment(ROOT / "experiments" / f"{t}.yaml").task.name == t
+    assert "demo" in names and task_name in names
+    assert load_experiment(ROOT / "experiments" / f"{task_name}.yaml").task.name == task_name
 
 
 @pytest.mark.parametrize("path", EXPERIMENTS, ids=[p.stem for p in EXPERIMENTS])

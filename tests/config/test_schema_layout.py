@@ -29,3 +29,15 @@ def test_fitness_terms_have_one_source():
     assert typing.get_args(objective) == FITNESS_TERMS
     assert tuple(METRIC_OF_TERM) == FITNESS_TERMS
     assert METRIC_OF_TERM["error"] == "error_rms" and METRIC_OF_TERM["pain"] == "pain"
+
+
+def test_every_encoding_is_an_experiment_choice(encoding_name):
+    """A registered encoding (genomes.ENCODINGS) can be named in an experiment, with its
+    parameters' defaults, and the JSON schema (what an editor reads) offers it."""
+    from neuroevo.config import resolve_encoding, validate_dict
+    enc_schema = experiment_json_schema()["properties"]["encoding"]
+    assert encoding_name in enc_schema["discriminator"]["mapping"]
+    cfg = validate_dict({"encoding": {"name": encoding_name}})
+    enc = resolve_encoding(cfg)
+    assert enc.name == encoding_name
+    assert enc.params == ENCODINGS[encoding_name].Params()

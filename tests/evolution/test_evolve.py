@@ -161,12 +161,11 @@ def test_built_from_plain_arguments_same_bits_as_from_yaml():
     assert ev.algo.fit.shape == (12, 2)
 
 
-@pytest.mark.parametrize("name", list(ALGORITHMS))
-def test_registry_matches_the_schema(name):
+def test_registry_matches_the_schema(algorithm_name):
     """Every registered algorithm is an ``algorithm.name`` of the schema, with its model."""
-    cfg = _cfg(name)
-    assert isinstance(cfg.algorithm, ALGORITHMS[name].Config)
-    assert ALGORITHMS[name].name == name
+    cfg = _cfg(algorithm_name)
+    assert isinstance(cfg.algorithm, ALGORITHMS[algorithm_name].Config)
+    assert ALGORITHMS[algorithm_name].name == algorithm_name
 
 
 def test_ga_elitism_keeps_best():

@@ -155,11 +155,10 @@ def test_import_neuroevo_is_light():
     assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr
 
 
-@pytest.mark.parametrize("name", ["hold", "reach", "track", "perturb", "withdraw"])
-def test_every_task_deterministic_across_threads_and_splits(name):
+def test_every_task_deterministic_across_threads_and_splits(task_name):
     from neuroevo.sim.tasks import make_task
 
-    task = make_task({"name": name, "episodes": 2, "duration_s": 1.0, "settle_s": 0.2})
+    task = make_task({"name": task_name, "episodes": 2, "duration_s": 1.0, "settle_s": 0.2})
     g = genes(3, seed=9)
     whole = neuroevo.evaluate(g, ENC, task, PLANT, 4, 3, threads=min(2, numba.config.NUMBA_NUM_THREADS))
     one = neuroevo.evaluate(g, ENC, task, PLANT, 4, 3, threads=1)
