@@ -31,6 +31,9 @@ once per worker before the real batches are sent.  The warm-up also checks
 that each worker runs the same result-deciding sources as the client
 (``core.version.code_version``) and refuses a worker that does not.
 
+Start-up: a ``LocalCluster`` whose worker process dies while it starts is
+closed and started once more; a second failure is one ``UserError`` line.
+
 Fault tolerance: batches are submitted as futures with ``retries``; a worker
 that dies mid-generation loses its running and queued batches, which the
 scheduler recomputes on the remaining workers (the genes live in the task, not
@@ -145,7 +148,7 @@ class DaskBackend:
                  batch_size: int | None = None, threads_per_worker: int = 1, *,
                  evaluator: Evaluator | None = None, connect_timeout: float = 5.0,
                  worker_timeout: float = 120.0, retries: int = 2, batches_per_worker: int = 4):
-        from distributed import Client, LocalCluster
+        from distributed import Client
 
         self.spec = spec
         self._spec_d = spec.to_dict()
@@ -179,14 +182,43 @@ class DaskBackend:
             if workers is None:
                 workers = max(1, (os.cpu_count() or 1) // self.threads_per_worker)
             n = _check_positive_int(workers, "workers", allow_none=False)
-            self._cluster = LocalCluster(n_workers=n, threads_per_worker=self.threads_per_worker,
-                                         processes=True, dashboard_address=":0",
-                                         silence_logs=logging.CRITICAL)
+            self._cluster, self._client = self._start_cluster(n)
+
+    #: attempts to start a LocalCluster (a worker lost during start-up costs one retry)
+    START_ATTEMPTS = 2
+
+    def _start_cluster(self, n: int):
+        """``(LocalCluster, Client)`` of ``n`` worker processes, retried once.
+
+        A worker process that dies while the cluster starts (killed, out of
+        memory, a crash at import) makes ``LocalCluster`` raise (``RuntimeError:
+        Nanny failed to start.``); the half-started cluster is closed and the start
+        tried again; a second failure is a one-line ``UserError``.
+        """
+        from distributed import Client, LocalCluster
+
+        last: Exception | None = None
+        for _attempt in range(self.START_ATTEMPTS):
+            cluster = None
             try:
-                self._client = Client(self._cluster, set_as_default=False)
-            except BaseException:
-                self._cluster.close()
-                raise
+                cluster = LocalCluster(n_workers=n, threads_per_worker=self.threads_per_worker,
+                                       processes=True, dashboard_address=":0",
+                                       silence_logs=logging.CRITICAL)
+                return cluster, Client(cluster, set_as_default=False)
+            except Exception as exc:  # noqa: BLE001 - whatever start-up raised: retry, then one line
+                last = exc
+                if cluster is not None:
+                    try:
+                        cluster.close()
+                    except Exception:  # noqa: BLE001
+                        pass
+        reason = " ".join(str(last).split()) or type(last).__name__
+        cause = last.__cause__ or last.__context__
+        if cause is not None and str(cause).strip():
+            reason += f" ({type(cause).__name__}: {' '.join(str(cause).split())[:200]})"
+        raise UserError(f"backend: cannot start a Dask LocalCluster of {n} worker"
+                        f"{'s' if n != 1 else ''}: {reason}; tried {self.START_ATTEMPTS} times "
+                        "(a worker process died during start-up: check memory and the worker logs)")
 
     # ---------------------------------------------------------------- helpers
     @property
