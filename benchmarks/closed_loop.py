@@ -175,18 +175,21 @@ def main(argv=None) -> int:
     ind_steps = args.pop * args.episodes * n_steps
     threads = [th for th in (1, 2) if th <= numba.config.NUMBA_NUM_THREADS]
     times = {(kern, th): [] for kern in kernels for th in threads}
+    cpu = {(kern, th): [] for kern in kernels for th in threads}
     ref = None
     for rnd in range(args.repeat):
         for kern in kernels:
             for th in threads:
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 m = neuroevo.evaluate(g, enc, task, plant, args.seed, 0, threads=th, kernel=kern)
                 times[(kern, th)].append(time.perf_counter() - t0)
+                cpu[(kern, th)].append(time.process_time() - c0)
                 if ref is None:
                     ref = m
                 elif not ref.equal(m):
                     print(f"WARNING: metrics of kernel {kern} on {th} thread(s) differ", file=sys.stderr)
-        print(f"round {rnd + 1}: " + ", ".join(f"{k} {th}t {v[-1]:.3f} s" for (k, th), v in times.items()),
+        print(f"round {rnd + 1} (wall / cpu s, load {os.getloadavg()[0]:.1f}): "
+              + ", ".join(f"{k} {th}t {v[-1]:.3f}/{cpu[(k, th)][-1]:.3f}" for (k, th), v in times.items()),
               flush=True)
     med = {key: float(np.median(v)) for key, v in times.items()}
     for (kern, th), v in times.items():
@@ -194,13 +197,22 @@ def main(argv=None) -> int:
         print(f"{kern:8s} {th} thread(s): generation {t:.3f} s (range {min(v):.3f}-{max(v):.3f}), "
               f"{ind_steps / t:,.0f} ind-steps/s, {ind_steps * p.substeps * n_neurons / t:,.0f} "
               f"neuron-updates/s ({ind_steps * p.substeps * enc.n_post / t:,.0f} LIF updates/s)")
-    ratios = {}
+    # CPU seconds (all threads of the process): on a machine shared with other jobs, wall
+    # time counts the time the kernel waited for a core; CPU time does not
+    med_cpu = {key: float(np.median(v)) for key, v in cpu.items()}
+    for (kern, th), v in cpu.items():
+        print(f"{kern:8s} {th} thread(s): cpu {med_cpu[(kern, th)]:.3f} s per generation "
+              f"(range {min(v):.3f}-{max(v):.3f})")
+    ratios, cpu_ratios = {}, {}
     if len(kernels) == 2:
         for th in threads:
             r = np.array(times[("pair", th)]) / np.array(times[("lockstep", th)])
             ratios[th] = (float(np.median(r)), float(r.min()), float(r.max()))
-            print(f"lockstep / pair speed-up, {th} thread(s): {ratios[th][0]:.2f}x "
-                  f"(range {ratios[th][1]:.2f}-{ratios[th][2]:.2f})")
+            rc = np.array(cpu[("pair", th)]) / np.array(cpu[("lockstep", th)])
+            cpu_ratios[th] = (float(np.median(rc)), float(rc.min()), float(rc.max()))
+            print(f"lockstep / pair speed-up, {th} thread(s): wall {ratios[th][0]:.2f}x "
+                  f"(range {ratios[th][1]:.2f}-{ratios[th][2]:.2f}), cpu {cpu_ratios[th][0]:.2f}x "
+                  f"(range {cpu_ratios[th][1]:.2f}-{cpu_ratios[th][2]:.2f})")
     scaling = {}
     for kern in kernels:
         if 2 in threads:
@@ -224,7 +236,10 @@ def main(argv=None) -> int:
     out = {
         "kernel": kern0, "genomes": args.genomes or f"random (seed {args.seed})", "rounds": args.repeat,
         "generation_s": {f"{k}_{th}t": v for (k, th), v in med.items()},
+        "cpu_s": {f"{k}_{th}t": v for (k, th), v in med_cpu.items()},
         "speedup_lockstep_vs_pair": {f"{th}t": v[0] for th, v in ratios.items()},
+        "cpu_speedup_lockstep_vs_pair": {f"{th}t": v[0] for th, v in cpu_ratios.items()},
+        "load_average": os.getloadavg()[0],
         "scaling_2t": scaling,
         "pop": args.pop, "episodes": args.episodes, "duration_s": args.duration,
         "n_neurons": n_neurons, "n_lif": enc.n_post, "substeps": p.substeps,

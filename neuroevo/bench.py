@@ -75,8 +75,10 @@ def _child(spec: dict) -> None:
     print("BENCH " + json.dumps(out), flush=True)
 
 
-def _spawn(experiment, overrides, cache_dir, run_dir) -> dict:
+def _spawn(experiment, overrides, cache_dir, run_dir, kernel=None) -> dict:
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache_dir))
+    if kernel:
+        env["NEUROEVO_KERNEL"] = kernel  # neuroevo.sim.evaluate's default kernel (same bits)
     spec = {"experiment": str(experiment) if experiment else None, "overrides": overrides,
             "run_dir": str(run_dir), "t_spawn": time.time()}
     proc = subprocess.run([sys.executable, "-m", "neuroevo.bench", "--child", json.dumps(spec)],
@@ -102,8 +104,15 @@ def _summarise(r: dict) -> dict:
                                     for k in ("vary_s", "select_s", "log_s", "ckpt_s")}}
 
 
-def main(quick: bool = False, skip_cold: bool = False) -> int:
-    """Run the benchmark; prints a table and, last, one JSON line. Returns 0."""
+def main(quick: bool = False, skip_cold: bool = False, kernel: str | None = None) -> int:
+    """Run the benchmark; prints a table and, last, one JSON line. Returns 0.
+
+    ``kernel``: ``"lockstep"`` or ``"pair"`` (the closed-loop kernel every evaluation of the
+    runs uses, via ``NEUROEVO_KERNEL``), or ``"both"``: the demo case for each, warm, side
+    by side (``demo_lockstep``, ``demo_pair``), then the other cases with the default.
+    """
+    if kernel == "both":
+        return _both_kernels(quick, skip_cold)
     demo = _demo_path()
     gens = 2 if quick else 4
     big = {"generations": 2 if quick else 3, "population": BIG_POP}
@@ -121,13 +130,16 @@ def main(quick: bool = False, skip_cold: bool = False) -> int:
             if not cold_too:       # warm from the previous case's cache
                 cache = tmp / f"cache-pop{BIG_POP}"
             if cold_too and not skip_cold:
-                cold = _spawn(demo, {**ov, "generations": 1}, cache, tmp / f"{name}-cold")
+                cold = _spawn(demo, {**ov, "generations": 1}, cache, tmp / f"{name}-cold", kernel)
                 row["cold_first_generation_s"] = cold["first_generation_s"]
-            warm = _spawn(demo, ov, cache, tmp / f"{name}-warm")
+            warm = _spawn(demo, ov, cache, tmp / f"{name}-warm", kernel)
             row["warm_first_generation_s"] = warm["first_generation_s"]
             row.update(_summarise(warm))
             row.update(population=warm["population"], episodes=warm["n_episodes"],
                        duration_s=warm["duration_s"], generations_timed=len(warm["timings"]) - 1)
+            if name == "demo":
+                row["demo_200_generations_s_estimate"] = (row["warm_first_generation_s"]
+                                                          + 199 * row["s_per_generation"])
             result[name] = row
             print(f"{name:14s} pop {row['population']:5d}  "
                   + (f"cold first gen {row['cold_first_generation_s']:7.2f} s  "
@@ -135,6 +147,7 @@ def main(quick: bool = False, skip_cold: bool = False) -> int:
                   + f"warm first gen {row['warm_first_generation_s']:6.2f} s  "
                   f"{row['s_per_generation']:7.3f} s/gen  "
                   f"outside kernel {100 * row['outside_kernel_share']:5.2f} %", flush=True)
+    result["kernel"] = kernel or os.environ.get("NEUROEVO_KERNEL", "lockstep")
     result["targets"] = {
         "outside_kernel_share_pop1000_le_5pct": result[f"pop{BIG_POP}"]["outside_kernel_share"]
         <= 0.05,
@@ -146,13 +159,50 @@ def main(quick: bool = False, skip_cold: bool = False) -> int:
     return 0
 
 
+def _both_kernels(quick: bool, skip_cold: bool, rounds: int = 3) -> int:
+    """The demo (warm) with each kernel, ``rounds`` interleaved rounds; medians and the ratio."""
+    import statistics
+
+    demo = _demo_path()
+    gens = 2 if quick else 4
+    rows: dict[str, list[dict]] = {"lockstep": [], "pair": []}
+    with tempfile.TemporaryDirectory(prefix="neuroevo-bench-") as tmp:
+        tmp = pathlib.Path(tmp)
+        cache = tmp / "cache"
+        cache.mkdir()
+        for kern in rows:  # fill the cache (compile both kernels once)
+            _spawn(demo, {"generations": 1}, cache, tmp / f"fill-{kern}", kern)
+        for r in range(rounds):
+            for kern in rows:
+                warm = _spawn(demo, {"generations": gens}, cache, tmp / f"{kern}-{r}", kern)
+                rows[kern].append(_summarise(warm))
+                print(f"round {r + 1} {kern:8s} {rows[kern][-1]['s_per_generation']:.3f} s/gen", flush=True)
+    result = {"experiment": str(demo) if demo else "<embedded defaults>", "rounds": rounds}
+    for kern, rr in rows.items():
+        s = [x["s_per_generation"] for x in rr]
+        result[f"demo_{kern}"] = {"s_per_generation_median": statistics.median(s),
+                                  "s_per_generation_range": [min(s), max(s)],
+                                  "demo_200_generations_s_estimate": 200 * statistics.median(s)}
+    ratio = [p["s_per_generation"] / lk["s_per_generation"] for p, lk in zip(rows["pair"], rows["lockstep"])]
+    result["speedup_lockstep_vs_pair_median"] = statistics.median(ratio)
+    result["speedup_lockstep_vs_pair_range"] = [min(ratio), max(ratio)]
+    for kern in rows:
+        print(f"demo {kern:8s} {result[f'demo_{kern}']['s_per_generation_median']:.3f} s/gen (median), "
+              f"200 generations ~ {result[f'demo_{kern}']['demo_200_generations_s_estimate']:.1f} s")
+    print(f"lockstep / pair: {result['speedup_lockstep_vs_pair_median']:.2f}x")
+    print(json.dumps(result, sort_keys=True))
+    return 0
+
+
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(prog="python -m neuroevo.bench")
     ap.add_argument("--child")
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--skip-cold", action="store_true")
+    ap.add_argument("--kernel", choices=["lockstep", "pair", "both"], default=None,
+                    help="closed-loop kernel of the runs (default: lockstep); both: the demo with each")
     a = ap.parse_args()
     if a.child:
         _child(json.loads(a.child))
     else:
-        sys.exit(main(quick=a.quick, skip_cold=a.skip_cold))
+        sys.exit(main(quick=a.quick, skip_cold=a.skip_cold, kernel=a.kernel))

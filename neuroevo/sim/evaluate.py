@@ -30,6 +30,7 @@ bits as one call, on any thread count.
 from __future__ import annotations
 
 import contextlib
+import os
 from dataclasses import dataclass, field
 from typing import Any, Iterator, Sequence
 
@@ -210,7 +211,7 @@ def kernel_function(name: str):
 def evaluate(genomes, encoding, task, plant_params, seed: int, generation: int, *,
              index_offset: int = 0, trace_individuals: Sequence[int] | None = None,
              threads: int | None = None, noise_sigma: float | None = None,
-             kernel: str = "lockstep") -> Metrics:
+             kernel: str | None = None) -> Metrics:
     """Score ``genomes`` ``(n_pop, n_genes)`` float64 on ``task``'s episodes of ``generation``.
 
     Parameters
@@ -226,13 +227,17 @@ def evaluate(genomes, encoding, task, plant_params, seed: int, generation: int, 
     threads : numba threads for this call (restored after); None: leave as is.
     noise_sigma : relative encoder-rate noise s.d. (0: deterministic encoders);
         None (the default) takes the task's ``encoder_noise_sigma``.
-    kernel : ``"lockstep"`` (default) or ``"pair"`` (:data:`KERNELS`): the same bits.
+    kernel : ``"lockstep"`` or ``"pair"`` (:data:`KERNELS`), the same bits; None (the
+        default): the environment variable ``NEUROEVO_KERNEL`` if set (how ``neuroevo bench
+        --kernel`` times whole runs with either), else ``"lockstep"``.
 
     Returns
     -------
     :class:`Metrics` with arrays ``(n_pop, n_episodes)`` (``spikes_per_mu``: ``(.., n_mu)``).
     Bad input raises :class:`core.errors.UserError`; diverging controllers never raise.
     """
+    if kernel is None:
+        kernel = os.environ.get("NEUROEVO_KERNEL", "lockstep")
     run_closed_loop = kernel_function(kernel)
     task = make_task(task)
     if noise_sigma is None:

@@ -69,7 +69,7 @@ from numba import njit, prange
 
 from core.jit import law, law_inline, parallel_and_serial  # first: the numba cache folder keyed by the code version
 from genomes.encoders import command_rates, encoder_increments
-from genomes.network import NetworkArrays, alloc_state, or_motor_pulses
+from genomes.network import NetworkArrays, alloc_state
 from neuroevo.sim.closed_loop import (
     METRIC_NAMES, N_METRICS, OMEGA_MAX, OVERSHOOT_JUMP_RAD, RANGE_TOL, M_CONTACT, M_DESENS,
     M_EFFORT, M_ERR, M_FORCE_CV, M_LIMIT, M_OVER, M_PAIN, M_WITHDRAW, trace_columns,
@@ -83,7 +83,7 @@ from plant.params import PlantArrays
 from plant.step import plant_init, plant_step
 
 __all__ = ["BLOCK", "LaneParams", "EpisodeArrays", "PairState", "KernelOutputs", "lane_params",
-           "run_lockstep"]
+           "command_table", "run_lockstep"]
 
 #: Pairs per lockstep block.  The default network has 32 LIF neurons, so a block's LIF
 #: loop is 8 x 32 = 256 doubles: 32 AVX-512 registers of 8 doubles (LLVM emits 4-wide
@@ -145,7 +145,9 @@ class EpisodeArrays(NamedTuple):
     ``theta0``, ``omega0`` ``(n_ep,)`` [rad, rad/s]; ``target``, ``ext`` ``(n_ep, n_steps)``
     [rad, N m]; ``settle`` first step of the error window; ``noise``
     ``(n_pairs, n_steps, n_in)`` relative encoder noise (``(1, 1, n_in)`` zeros when
-    ``has_noise`` is False).
+    ``has_noise`` is False); ``cmd`` ``(n_ep, n_steps, n_cmd)`` the command neurons' rates
+    [Hz] of every step (:func:`command_table`: the same for every individual, so computed
+    once per episode, not once per pair: 6 libm exps a pair-step saved).
     """
 
     theta0: np.ndarray
@@ -155,6 +157,7 @@ class EpisodeArrays(NamedTuple):
     settle: int
     noise: np.ndarray
     has_noise: bool
+    cmd: np.ndarray
 
 
 class PairState(NamedTuple):
@@ -166,7 +169,9 @@ class PairState(NamedTuple):
     (n_pairs, n_in)``, ``cmd (n_pairs, n_cmd)``, ``v, i_e, i_i (n_pairs, n_post)``,
     ``refr (n_pairs, n_post)`` int32; the rings slot-major ``ring_e, ring_i
     (ring_len, n_pairs, n_post)``; this sub-step's spikes ``spk_in (n_pairs, n_in)`` and
-    ``spk_post (n_pairs, n_post)`` uint8.  Scratch: ``fired (n_pairs, n_pre)`` int32 (the
+    ``spk_post (n_pairs, n_post)`` uint8; ``fired_step (n_pairs, n_post)`` uint8, 1 if the
+    neuron fired in a sub-step of the current plant step; ``count (n_pairs, n_post)`` int64
+    its spikes since the episode start.  Scratch: ``fired (n_pairs, n_pre)`` int32 (the
     spiking presynaptic neurons of a sub-step), ``facc (n_pairs, NF)`` / ``iacc (n_pairs,
     NI)`` the metric accumulators.
     """
@@ -187,6 +192,8 @@ class PairState(NamedTuple):
     ring_i: np.ndarray
     spk_in: np.ndarray
     spk_post: np.ndarray
+    fired_step: np.ndarray
+    count: np.ndarray
     fired: np.ndarray
     facc: np.ndarray
     iacc: np.ndarray
@@ -224,6 +231,21 @@ def lane_params(net: NetworkArrays, n_ep: int) -> LaneParams:
                       row_delay=np.ascontiguousarray(row_delay))
 
 
+@njit(cache=True, error_model="numpy")
+def command_table(target, centers, width, rate_max, rate_base):
+    """Command rates ``(n_ep, n_steps, n_cmd)`` [Hz] of every target ``(n_ep, n_steps)`` [rad].
+
+    :func:`genomes.encoders.command_rates` itself, compiled here, so the bits are the ones
+    the per-pair kernel computes for each pair.
+    """
+    n_ep, n_steps = target.shape
+    out = np.empty((n_ep, n_steps, centers.shape[0]))
+    for e in range(n_ep):
+        for k in range(n_steps):
+            command_rates(target[e, k], centers, width, rate_max, rate_base, out[e, k])
+    return out
+
+
 # ---------------------------------------------------------------- block-wide network loops
 
 @law_inline
@@ -242,11 +264,14 @@ def _encoders(inc, phase, spk):
 
 
 @law_inline
-def _lif(v, i_e, i_i, refr, re, ri, spk, decay_m, bias_term, prop_e, prop_i, theta,
-         decay_e, decay_i, v_reset, n_ref):
+def _lif(v, i_e, i_i, refr, re, ri, spk, fired_step, count, decay_m, bias_term, prop_e, prop_i,
+         theta, decay_e, decay_i, v_reset, n_ref):
     """Every LIF neuron of a block, one sub-step: :func:`genomes.neurons.lif_step` as selects.
 
     Flat ``(B * n_post,)`` views; ``re``, ``ri`` this sub-step's ring slot (delivered, cleared).
+    ``spk`` gets this sub-step's spikes; ``fired_step`` ORs them over the plant step (a
+    motoneuron's entry is its unit's pulse, seed IV.C, as ``genomes.network.or_motor_pulses``);
+    ``count`` adds them up over the episode.
     """
     for i in range(v.shape[0]):
         ie = i_e[i] + re[i]
@@ -261,7 +286,10 @@ def _lif(v, i_e, i_i, refr, re, ri, spk, decay_m, bias_term, prop_e, prop_i, the
         refr[i] = (r - 1) if held else (n_ref if fire else r)
         i_e[i] = ie * decay_e
         i_i[i] = ii * decay_i
-        spk[i] = 1 if fire else 0
+        f = 1 if fire else 0
+        spk[i] = f
+        fired_step[i] |= f
+        count[i] += f
 
 
 @law_inline
@@ -335,17 +363,16 @@ def _lane_before_net(step, tg, q, net, ep, st, out, tr):
         fa[F_SEG_DIR] = 1.0 if d > 0.0 else (-1.0 if d < 0.0 else 0.0)
     fa[F_PREV_TGT] = tg
     cmd = st.cmd[q]
-    command_rates(tg, net.cmd_centers, net.cmd_width, net.cmd_rate_max, net.cmd_rate_base, cmd)
+    cmd_e = ep.cmd[q % ep.cmd.shape[0], step]  # the command rates depend on the episode only
+    for c in range(cmd.shape[0]):
+        cmd[c] = cmd_e[c]
     if ep.has_noise:
         encoder_increments(st.sens[q], cmd, net.dt_n, ep.noise[q, step], st.inc[q])
     else:
         encoder_increments(st.sens[q], cmd, net.dt_n, ep.noise[0, 0], st.inc[q])
-    pulses = st.pulses[q]
-    for m in range(pulses.shape[0]):
-        pulses[m] = 0
     if out.record:
         tcol = out.tcol
-        for m in range(pulses.shape[0]):
+        for m in range(st.pulses.shape[1]):
             tr[step, tcol[TC_MN_SPIKES] + m] = 0.0
         for j in range(st.inc.shape[1]):
             tr[step, tcol[TC_IN_SPIKES] + j] = 0.0
@@ -375,6 +402,11 @@ def _lane_after_net(step, tg, ext_torque, q, plant, ep, st, out, tr):
     pj, pmu, pm = plant.pj, plant.pmu, plant.pm
     js, ms, mo, sens, pulses = st.js[q], st.ms[q], st.mo[q], st.sens[q], st.pulses[q]
     fa, ia = st.facc[q], st.iacc[q]
+    n_mu = pmu.shape[1]
+    fs = st.fired_step[q]
+    n_inter = fs.shape[0] - n_mu
+    for m in range(n_mu):  # p(t) = 1 if the unit's motoneuron fired in any sub-step of the step
+        pulses[m] = fs[n_inter + m]
     if _net_bad(st.v[q], st.i_e[q], st.i_i[q]):
         ia[I_BAD] = 1
         return False
@@ -393,7 +425,6 @@ def _lane_after_net(step, tg, ext_torque, q, plant, ep, st, out, tr):
         ia[I_BAD] = 1
         return False
     # metrics, in the per-pair kernel's order
-    n_mu = pmu.shape[1]
     dth = th - tg
     if step >= ep.settle:
         fa[F_ERR2] += dth * dth
@@ -532,6 +563,8 @@ def _run_block(q0, q1, plant, net, lp, ep, st, out):
     i_i = st.i_i[q0:q1].reshape(nb * n_post)
     refr = st.refr[q0:q1].reshape(nb * n_post)
     spk_post = st.spk_post[q0:q1].reshape(nb * n_post)
+    fired_step = st.fired_step[q0:q1].reshape(nb * n_post)
+    count = st.count[q0:q1].reshape(nb * n_post)
     dm = lp.decay_m[q0:q1].reshape(nb * n_post)
     bt = lp.bias_term[q0:q1].reshape(nb * n_post)
     pe = lp.prop_e[q0:q1].reshape(nb * n_post)
@@ -548,9 +581,6 @@ def _run_block(q0, q1, plant, net, lp, ep, st, out):
         for u in range(n_mu):
             c0_total += pmu[PMU_C0_NOM, u]
         st.facc[q, F_C0_TOTAL] = c0_total
-        smu = out.spikes_mu[q // n_ep, e]
-        for m in range(n_mu):
-            smu[m] = 0
     # network at rest (genomes.network.network_reset, block-wide)
     phase[:] = 0.0
     v[:] = v_reset
@@ -559,6 +589,7 @@ def _run_block(q0, q1, plant, net, lp, ep, st, out):
     refr[:] = 0
     spk_in[:] = 0
     spk_post[:] = 0
+    count[:] = 0
     for s in range(L):
         st.ring_e[s, q0:q1] = 0.0
         st.ring_i[s, q0:q1] = 0.0
@@ -570,11 +601,12 @@ def _run_block(q0, q1, plant, net, lp, ep, st, out):
                 e = q % n_ep
                 tr = out.trace[q] if record else out.trace[0]
                 _lane_before_net(step, ep.target[e, step], q, net, ep, st, out, tr)
+        fired_step[:] = 0
         for s in range(substeps):
             slot = t_sub % L
             _encoders(inc, phase, spk_in)
             _lif(v, i_e, i_i, refr, st.ring_e[slot, q0:q1].reshape(nb * n_post),
-                 st.ring_i[slot, q0:q1].reshape(nb * n_post), spk_post,
+                 st.ring_i[slot, q0:q1].reshape(nb * n_post), spk_post, fired_step, count,
                  dm, bt, pe, pi, th, decay_e, decay_i, v_reset, n_ref)
             for q in range(q0, q1):
                 if st.iacc[q, I_ALIVE] == 0:
@@ -584,11 +616,6 @@ def _run_block(q0, q1, plant, net, lp, ep, st, out):
                 spost_q = st.spk_post[q]
                 _deliver(slot, q, sin_q, spost_q, st.fired[q], lp.w_exc[k], lp.w_inh[k],
                          lp.row_delay[k], net.w[k], net.delay[k], st.ring_e, st.ring_i)
-                # seed IV.C: any spike in the step sets p(t) = 1 (motoneurons: post n_inter + m)
-                or_motor_pulses(spost_q, n_inter, st.pulses[q])
-                smu = out.spikes_mu[k, q % n_ep]
-                for m in range(n_mu):
-                    smu[m] += spost_q[n_inter + m]
                 if record:
                     tr = out.trace[q]
                     for m in range(n_mu):
@@ -608,6 +635,10 @@ def _run_block(q0, q1, plant, net, lp, ep, st, out):
             break
     for q in range(q0, q1):
         _lane_outputs(q, n_ep, n_steps, n_mu, dt, st, out)
+        smu = out.spikes_mu[q // n_ep, q % n_ep]
+        cq = st.count[q]
+        for m in range(n_mu):
+            smu[m] = cq[n_inter + m]
 
 
 def _lockstep_impl(plant, net, lp, ep, st, out, block):
@@ -675,7 +706,8 @@ def run_lockstep(net, pj, pmu, pm, theta0, omega0, target, ext_torque, settle_st
             raise ValueError(f"noise has shape {noise_a.shape}, expected {(n_pairs, n_steps, n_in)}")
         has_noise = True
     knet = _kernel_net(net)
-    ep = EpisodeArrays(theta0, omega0, target, ext, int(settle_steps), noise_a, bool(has_noise))
+    cmd = command_table(target, knet.cmd_centers, knet.cmd_width, knet.cmd_rate_max, knet.cmd_rate_base)
+    ep = EpisodeArrays(theta0, omega0, target, ext, int(settle_steps), noise_a, bool(has_noise), cmd)
     ns = alloc_state(knet, n_pairs, slot_major=True)
     L, n_post = knet.ring_len, net.n_post
     st = PairState(np.zeros((n_pairs, NJS)), np.zeros((n_pairs, NMS, n_mu)),
@@ -684,6 +716,7 @@ def run_lockstep(net, pj, pmu, pm, theta0, omega0, target, ext_torque, settle_st
                    ns.phase, ns.inc, ns.cmd, ns.v, ns.i_e, ns.i_i, ns.refr,
                    ns.ring_e, ns.ring_i,
                    np.ascontiguousarray(ns.spk[:, :n_in]), np.ascontiguousarray(ns.spk[:, n_in:]),
+                   np.zeros((n_pairs, n_post), dtype=np.uint8), np.zeros((n_pairs, n_post), dtype=np.int64),
                    np.zeros((n_pairs, knet.w.shape[1]), dtype=np.int32),
                    np.zeros((n_pairs, NF)), np.zeros((n_pairs, NI), dtype=np.int64))
     assert st.ring_e.shape == (L, n_pairs, n_post)
