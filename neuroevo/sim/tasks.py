@@ -255,7 +255,11 @@ def _targets_of(task) -> list[float]:
 class HoldTask(TaskBase):
     """Hold ``target_deg`` against gravity from ``theta0_deg`` (both jittered per episode).
 
-    Optional constant load, from step 0 to the end (at most one of the two keys):
+    Optional constant load, from step 0 to the end (at most one of the two keys),
+    reached after a linear rise over ``load_rise_s`` (default 0: a step at t = 0;
+    a rise gives the muscle time to build force before the limb falls, since a
+    constant torque, unlike the weight, does not fade as the limb hangs down; a
+    rise longer than the episode is cut off at its end):
 
     - ``load_nm`` [N m] >= 0: an external torque pulling the limb down (toward pi);
     - ``load_fraction`` in [0, 1]: that load as a fraction of ``T_max(target)``,
@@ -278,6 +282,9 @@ class HoldTask(TaskBase):
     load_fraction: Optional[float] = Field(
         None, ge=0.0, le=1.0,
         description="constant load as a fraction of muscle 1's maximal isometric torque at the target")
+    load_rise_s: float = Field(0.0, ge=0.0,
+                               description="the load rises linearly from 0 over this time [s] "
+                                           "(0: a step at t = 0)")
 
     @model_validator(mode="after")
     def _one_load(self):
@@ -305,7 +312,10 @@ class HoldTask(TaskBase):
     def _external_load(self, t, target_rad, plant_params):
         if self.load_nm is None and self.load_fraction is None:
             return None
-        return np.full(t.shape, self._load_at(plant_params, target_rad))
+        load = np.full(t.shape, self._load_at(plant_params, target_rad))
+        if self.load_rise_s > 0.0:
+            load *= np.clip(t / self.load_rise_s, 0.0, 1.0)
+        return load
 
     def _episode(self, rng, t, target_out, ext_out):
         tgt = _clip_angle(math.radians(self.target_deg) + _jit(rng, self.target_jitter_deg))

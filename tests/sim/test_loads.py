@@ -85,6 +85,14 @@ def test_hold_load_nm_and_load_fraction():
     assert len(set(jit.ext_torque[:, 0].tolist())) == 3
 
 
+def test_hold_load_rise():
+    ep = HoldTask(load_nm=0.04, load_rise_s=0.5, episodes=1).make_episodes(0, 0, DT, plant=PLANT)
+    ext = ep.ext_torque[0]
+    # step k starts at t = k dt: 0 at t = 0, half at 0.25 s, full from 0.5 s on
+    assert ext[0] == 0.0 and ext[25] == pytest.approx(0.02, rel=1e-12)
+    assert np.all(ext[50:] == 0.04) and np.all(np.diff(ext[:51]) > 0)
+
+
 def test_hold_without_load_is_todays_episodes():
     a = HoldTask(episodes=3).make_episodes(5, 0, DT, plant=PLANT)
     b = HoldTask(episodes=3).make_episodes(5, 0, DT)
@@ -150,6 +158,7 @@ def test_fraction_loads_need_the_plant():
     ({"name": "ramp", "duration_s": 10.0, "rise_s": 6.0}, "fit in duration_s"),
     ({"name": "ramp", "duration_s": 10.0, "start_s": 4.0, "plateau_s": 6.0}, "leaves no time"),
     ({"name": "ramp", "peak_fraction": 0.0}, "task.peak_fraction"),
+    ({"name": "hold", "load_nm": 0.05, "load_rise_s": -1.0}, "task.load_rise_s"),
 ])
 def test_bad_load_keys_refused(task, needle):
     with pytest.raises(UserError) as ei:
