@@ -6,7 +6,10 @@ Subcommands (``neuroevo SUBCOMMAND --help`` for each)::
                         [--threads T] [--scheduler ADDR] [--workers W] [--set KEY=VALUE ...]
     resume RUN_DIR [--generations N] [--force] [--backend local|dask] [--threads T]
                    [--scheduler ADDR] [--workers W]
-    replay RUN_DIR [--generation G] [--out FILE] [--plots DIR]
+    replay RUN_DIR [--generation G] [--genome FILE] [--out FILE] [--plots DIR]
+    analyze RUN_DIR [--generation G] [--genome FILE] [--probe NAME] [--permutations K]
+                    [--seed S] [--json] [--plots DIR]
+    baseline NAME EXPERIMENT.yaml --out FILE [--set KEY=VALUE ...]
     validate EXPERIMENT.yaml [--set KEY=VALUE ...] [--print]
     inspect RUN_DIR [--json]
     export RUN_DIR [--generation G | --genome FILE] --format nir --out FILE.nir
@@ -132,7 +135,7 @@ def cmd_replay(args) -> int:
     if not run_dir.is_dir():
         raise UserError(f"{run_dir}: no such run folder")
     result = replay_run(str(run_dir), generation=args.generation, out=args.out,
-                        plots_dir=args.plots)
+                        plots_dir=args.plots, genome_file=getattr(args, "genome", None))
     if result is not None:
         desc = getattr(result, "summary", None)
         print(desc() if callable(desc) else f"replay: {getattr(result, 'path', result)}")
@@ -143,6 +146,16 @@ def cmd_replay(args) -> int:
                   f"{result.logged_fitness!r}", file=sys.stderr)
             return 1
     return 0
+
+
+def cmd_analyze(args) -> int:
+    from neuroevo.analysis.command import analyze_command
+    return analyze_command(args)
+
+
+def cmd_baseline(args) -> int:
+    from neuroevo.analysis.command import baseline_command
+    return baseline_command(args, _load(args.experiment, _overrides(args)))
 
 
 def cmd_validate(args) -> int:
@@ -303,7 +316,34 @@ def build_parser() -> argparse.ArgumentParser:
                     "(default: the run's best)")
     rp.add_argument("--out", metavar="FILE", help="MCAP file (default RUN_DIR/replay.mcap)")
     rp.add_argument("--plots", metavar="DIR", help="also write PNG plots into DIR")
+    rp.add_argument("--genome", metavar="FILE", help="replay this genome file (of the run's "
+                    "encoding) on the run's task instead of a logged best")
     rp.set_defaults(func=cmd_replay)
+
+    an = sub.add_parser("analyze", help="recruitment metrics of a run's best genome on its task "
+                        "and on a fixed probe (docs/recruitment.md)")
+    an.add_argument("run_dir", metavar="RUN_DIR")
+    an.add_argument("--generation", type=int, metavar="G", help="generation G's best (run log; "
+                    "default: the newest checkpoint's best)")
+    an.add_argument("--genome", metavar="FILE", help="a genome file of the run's encoding instead")
+    an.add_argument("--probe", default="ramp", metavar="NAME", help="fixed probe task "
+                    "(default ramp; 'none': no probe)")
+    an.add_argument("--permutations", type=int, default=0, metavar="K", help="Dideriksen et al. "
+                    "2013: re-evaluate with the motoneuron-to-unit assignment in size order and "
+                    "K random orders (default 0: no test)")
+    an.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the random orders")
+    an.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    an.add_argument("--plots", metavar="DIR", help="also write PNG plots of the task and the "
+                    "probe episodes into DIR")
+    an.set_defaults(func=cmd_analyze)
+
+    bl = sub.add_parser("baseline", help="write a hand-wired reference controller's genome "
+                        "(size-principle) for an experiment")
+    bl.add_argument("name", metavar="NAME", help="baseline name (size-principle)")
+    bl.add_argument("experiment", metavar="EXPERIMENT.yaml")
+    bl.add_argument("--out", required=True, metavar="FILE", help="genome file to write")
+    set_flag(bl)
+    bl.set_defaults(func=cmd_baseline)
 
     v = sub.add_parser("validate", help="check an experiment file")
     v.add_argument("experiment", metavar="EXPERIMENT.yaml")

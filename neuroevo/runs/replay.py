@@ -222,7 +222,8 @@ class ReplayResult:
 
     def summary(self) -> str:
         """A few lines for the command line."""
-        same = "equal bit for bit" if self.matches else "DIFFERENT (not reproduced)"
+        same = ("equal bit for bit" if self.matches else "no logged fitness (a genome file)"
+                if self.matches is None else "DIFFERENT (not reproduced)")
         lines = [f"replay: {self.path}",
                  f"  generation {self.generation}, individual {self.index}, genes sha256 "
                  f"{self.genes_sha256[:16]}...",
@@ -324,6 +325,23 @@ def _select_record(run_dir: Path, records: list[dict], generation: int | None) -
                      f"may differ from the run's")}
 
 
+def genome_from_file(path: str | os.PathLike, encoding: Any) -> np.ndarray:
+    """``(n_genes,)`` genes of a single-genome file (``genomes.io``) for ``encoding``;
+    a file of another encoding (or parameters, or length) raises ``UserError``."""
+    from core.errors import UserError
+    from genomes import io as gio
+
+    rec = gio.load_genome(path)           # GenomeFileError (a UserError) on a bad file
+    if rec.encoding != encoding:
+        a, b = rec.encoding.to_dict(), encoding.to_dict()
+        diff = ", ".join(f"{k} {a.get(k)!r} (run: {b.get(k)!r})"
+                         for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k))
+        raise UserError(f"{path}: a genome of encoding {rec.encoding.name!r} with "
+                        f"{rec.encoding.n_genes} genes, the run's has {encoding.n_genes}"
+                        + (f"; differs in {diff}" if diff else f" ({encoding.name!r})"))
+    return np.ascontiguousarray(rec.genes, dtype=np.float64)
+
+
 def _same_bits(a: Any, b: Any) -> bool:
     a_arr = np.asarray(a, dtype=np.float64)
     b_arr = np.asarray(b, dtype=np.float64)
@@ -332,7 +350,8 @@ def _same_bits(a: Any, b: Any) -> bool:
 
 def replay_run(run_dir: str | os.PathLike, generation: int | None = None,
                out: str | os.PathLike | None = None, plots_dir: str | os.PathLike | None = None,
-               *, traced_evaluator=None) -> ReplayResult:
+               *, traced_evaluator=None, genome_file: str | os.PathLike | None = None
+               ) -> ReplayResult:
     """Re-simulate a run's best genome and write its replay log (and plots).
 
     ``generation`` None replays the run's best genome (the newest checkpoint's
@@ -346,8 +365,11 @@ def replay_run(run_dir: str | os.PathLike, generation: int | None = None,
     ``out``: the MCAP file (default ``RUN_DIR/replay.mcap``); ``plots_dir``: if
     given, ``neuroevo.view.plots.make_plots`` of the episodes and the run log.
     ``traced_evaluator(spec, genes (1, n), generation, index_offset) -> (metrics,
-    trace)`` replaces ``neuroevo.sim.evaluate`` (tests). Bad input (not a run folder,
-    no run log, unknown generation) raises ``UserError``.
+    trace)`` replaces ``neuroevo.sim.evaluate`` (tests). ``genome_file``: replay that
+    genome file's genome instead (of the run's encoding, else ``UserError``) on the
+    episodes of ``generation`` (default 0) as individual 0; no logged fitness to
+    compare (``matches`` None). Bad input (not a run folder, no run log, unknown
+    generation) raises ``UserError``.
     """
     from neuroevo.backends import spec_from_config
     from neuroevo.sim.episode_trace import episode_trace
@@ -365,16 +387,22 @@ def replay_run(run_dir: str | os.PathLike, generation: int | None = None,
         records = read_generations(log_path)
     except ValueError as exc:
         raise UserError(f"{log_path}: unreadable run log ({exc})") from None
-    rec = _select_record(run_dir, records, generation)
-    best = rec["best"]
-    gen = int(rec["generation"])
-    index = int(best.get("index", 0))
-    genes = np.asarray(best["genes"], dtype=np.float64)[None, :]
-    sha = genes_sha256(genes[0])
-    if sha != best["genes_sha256"]:
-        raise UserError(f"{log_path}: generation {gen}: the logged genes do not match their sha256")
-
     spec = spec_from_config(cfg)
+    if genome_file is not None:
+        from neuroevo.backends import built_objects
+        genes = genome_from_file(genome_file, built_objects(spec)[0])[None, :]
+        gen, index, best = int(generation or 0), 0, {"fitness": None}
+        sha = genes_sha256(genes[0])
+    else:
+        rec = _select_record(run_dir, records, generation)
+        best = rec["best"]
+        gen = int(rec["generation"])
+        index = int(best.get("index", 0))
+        genes = np.asarray(best["genes"], dtype=np.float64)[None, :]
+        sha = genes_sha256(genes[0])
+        if sha != best["genes_sha256"]:
+            raise UserError(f"{log_path}: generation {gen}: the logged genes do not match their sha256")
+
     evaluate_fn = traced_evaluator or default_traced_evaluator
     metrics, trace = evaluate_fn(spec, genes, gen, index)
     if trace is None:
@@ -382,9 +410,9 @@ def replay_run(run_dir: str | os.PathLike, generation: int | None = None,
     scores = score_metrics(metrics, cfg.fitness, 1)
     replayed = float(scores.score[0]) if cfg.fitness.mode == "weighted" else scores.fit[0].tolist()
     logged = best["fitness"]
-    matches = _same_bits(replayed, logged)
-    note = rec.get("note")
-    if logged is None:                                  # the run's best, missing from the log
+    matches = None if genome_file is not None else _same_bits(replayed, logged)
+    note = None if genome_file is not None else rec.get("note")
+    if genome_file is None and logged is None:         # the run's best, missing from the log
         matches = True if _same_bits(float(scores.score[0]), rec["checkpoint_score"]) else None
         if matches:
             note = note.split("; replayed it")[0] + ("; its replayed weighted cost equals the "

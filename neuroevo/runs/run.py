@@ -267,6 +267,16 @@ def _log_messages(cfg: ExperimentConfig, res: GenerationResult) -> tuple[dict, d
     return stats, best
 
 
+def _recruitment(backend, res: GenerationResult) -> Optional[dict]:
+    """The run log's ``/generation/recruitment`` message of the generation's best
+    (``neuroevo.runs.recruitment_log``), or None: switched off, or a stand-in evaluator."""
+    from neuroevo.backends import default_evaluator
+    if getattr(backend, "evaluator", None) is not default_evaluator:
+        return None
+    from neuroevo.runs.recruitment_log import recruitment_of_best
+    return recruitment_of_best(backend.spec, res.genes[res.best], res.generation, res.best)
+
+
 def _progress(total: int, initial: int, enabled: Optional[bool]):
     from tqdm import tqdm
     if enabled is None:
@@ -303,12 +313,15 @@ def _loop(run_dir: pathlib.Path, cfg: ExperimentConfig, evo: Evolution, backend,
         while evo.generation + 1 < cfg.generations:
             res = evo.step()
             g = res.generation
+            tr0 = time.perf_counter()
+            recruit = _recruitment(backend, res) if writer is not None else None
+            tr1 = time.perf_counter()
             with sig.protect():
                 t0 = time.perf_counter()
                 if writer is not None:
                     stats, best = _log_messages(cfg, res)
                     try:
-                        writer.write_generation(g, stats, best)
+                        writer.write_generation(g, stats, best, recruitment=recruit)
                     except OSError as exc:
                         raise _write_error(exc, writer.path) from None
                 t1 = time.perf_counter()
@@ -319,7 +332,7 @@ def _loop(run_dir: pathlib.Path, cfg: ExperimentConfig, evo: Evolution, backend,
                 else:
                     snap = _snapshot(evo)
                 t2 = time.perf_counter()
-            timing = dict(res.timing, log_s=t1 - t0, ckpt_s=t2 - t1)
+            timing = dict(res.timing, log_s=t1 - t0, ckpt_s=t2 - t1, recruit_s=tr1 - tr0)
             timings.append(timing)
             rec = res.record
             bar.set_postfix(best=f"{rec['best_fitness']:.4g}", mean=f"{rec['fitness']['mean']:.4g}",

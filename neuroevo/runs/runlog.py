@@ -22,7 +22,22 @@ Contents
        "n_genes": int, "genes_sha256": hex sha256 of the genes as little-endian
        float64 bytes (``genes_sha256(genes)``), ...extra keys kept}
 
-  Log time of both messages = generation x 1 s (so Foxglove's plots have the
+- ``/generation/recruitment`` (schema ``neuroevo.GenerationRecruitment``; the channel
+  is registered with its first message), one per generation when the run computes
+  it (``neuroevo.runs.recruitment_log``; absent in older logs and with
+  ``NEUROEVO_RECRUITMENT_LOG=0``): the recruitment metrics of that generation's
+  best individual on the run's task and on the ramp probe::
+
+      {"generation": int, "index": int, "genes_sha256": str, "elapsed_s": float,
+       "task": {"muscle1": {...}, "muscle2": {...}}, "probe": null or
+       {"name": str, "muscle1": {...}, "muscle2": {...}}}
+
+  per muscle ``rho``, ``rho_null_975``, ``concordance``, ``switches_per_s``,
+  ``force_cv`` (number or null), ``pulse_share``, ``min_c0_ratio`` ({S, FR, FF}),
+  ``threshold_fraction`` (per unit); ``read_generations`` returns it as the
+  generation's ``"recruitment"`` key (only where it was logged).
+
+  Log time of all three messages = generation x 1 s (so Foxglove's plots have the
   generation on their time axis). Floats are written with Python's exact repr:
   a fitness read back equals the one written bit for bit; non-finite floats are
   written as the strings "NaN", "Infinity", "-Infinity" and read back as floats.
@@ -52,7 +67,7 @@ Public API
 each, in order, each generation once), ``read_config(path_or_dir) -> dict | None``,
 ``salvage(path) -> int``, ``runlog_path(run_dir)``, ``genes_sha256(genes)``,
 ``term_stats({term: values}) -> {term: {"min", "mean", "max"}}``, ``STATS_SCHEMA``,
-``BEST_SCHEMA``, ``TOPIC_STATS``, ``TOPIC_BEST``.
+``BEST_SCHEMA``, ``RECRUITMENT_SCHEMA``, ``TOPIC_STATS``, ``TOPIC_BEST``, ``TOPIC_RECRUITMENT``.
 """
 
 from __future__ import annotations
@@ -77,6 +92,7 @@ RUNLOG_FILENAME = "runlog.mcap"
 CONFIG_ATTACHMENT = "config.resolved.json"
 TOPIC_STATS = "/generation/stats"
 TOPIC_BEST = "/generation/best"
+TOPIC_RECRUITMENT = "/generation/recruitment"
 FORMAT_NAME = "neuroevo.runs.runlog"
 FORMAT_VERSION = "1"
 NS_PER_GENERATION = 1_000_000_000
@@ -123,6 +139,47 @@ BEST_SCHEMA: dict = {
 
 _STATS_VALIDATOR = jsonschema.Draft202012Validator(STATS_SCHEMA)
 _BEST_VALIDATOR = jsonschema.Draft202012Validator(BEST_SCHEMA)
+
+_NUM_OR_NULL = {"anyOf": [{"type": "null"}, *_NUM["anyOf"]]}
+_PER_TYPE = {"type": "object", "additionalProperties": _NUM_OR_NULL}
+_MUSCLE = {
+    "type": "object",
+    "properties": {"rho": _NUM_OR_NULL, "rho_null_975": _NUM_OR_NULL, "concordance": _NUM_OR_NULL,
+                   "switches_per_s": _NUM_OR_NULL, "force_cv": _NUM_OR_NULL,
+                   "pulse_share": _PER_TYPE, "min_c0_ratio": _PER_TYPE,
+                   "threshold_fraction": {"type": "array", "items": _NUM_OR_NULL}},
+    "required": ["rho", "rho_null_975", "concordance", "switches_per_s", "force_cv",
+                 "pulse_share", "min_c0_ratio", "threshold_fraction"],
+}
+_MUSCLES = {"type": "object", "properties": {"muscle1": _MUSCLE, "muscle2": _MUSCLE},
+            "required": ["muscle1", "muscle2"]}
+
+RECRUITMENT_SCHEMA: dict = {
+    "title": "neuroevo.GenerationRecruitment",
+    "description": "Recruitment metrics of one generation's best individual "
+                   "(docs/recruitment.md): on the run's task and on the probe.",
+    "type": "object",
+    "properties": {
+        "generation": {"type": "integer", "minimum": 0},
+        "index": {"type": "integer", "minimum": 0},
+        "genes_sha256": {"type": "string", "pattern": "^[0-9a-f]{64}$"},
+        "elapsed_s": {**_NUM, "description": "wall time of the measurement [s]"},
+        "task": _MUSCLES,
+        "probe": {"anyOf": [{"type": "null"},
+                            {**_MUSCLES, "properties": {**_MUSCLES["properties"],
+                                                        "name": {"type": "string"}}}]},
+    },
+    "required": ["generation", "task", "probe"],
+}
+_RECRUITMENT_VALIDATOR = jsonschema.Draft202012Validator(RECRUITMENT_SCHEMA)
+
+
+def _normalise_recruitment(gen: int, rec: Mapping[str, Any]) -> dict:
+    msg = to_jsonable({**dict(rec), "generation": int(gen)})
+    errors = sorted(_RECRUITMENT_VALIDATOR.iter_errors(msg), key=str)
+    if errors:
+        raise ValueError(f"run log recruitment of generation {gen}: {errors[0].message}")
+    return msg
 
 
 def runlog_path(run_dir: str | os.PathLike) -> Path:
@@ -243,6 +300,7 @@ def _generations_from(contents: McapContents) -> list[dict]:
     a generation seen more than once keeps its last (newest) record."""
     stats: dict[int, dict] = {}
     best: dict[int, dict] = {}
+    recr: dict[int, dict] = {}
     for m in contents.messages:
         if m.topic == TOPIC_STATS:
             d = restore_nonfinite(m.data)
@@ -250,8 +308,12 @@ def _generations_from(contents: McapContents) -> list[dict]:
         elif m.topic == TOPIC_BEST:
             d = restore_nonfinite(m.data)
             best[int(d["generation"])] = d
+        elif m.topic == TOPIC_RECRUITMENT:
+            d = restore_nonfinite(m.data)
+            recr[int(d["generation"])] = d
     gens = sorted(set(stats) & set(best))
-    return [{"generation": g, "stats": stats[g], "best": best[g]} for g in gens]
+    return [{"generation": g, "stats": stats[g], "best": best[g],
+             **({"recruitment": recr[g]} if g in recr else {})} for g in gens]
 
 
 def read_runlog(path_or_dir: str | os.PathLike) -> RunLog:
@@ -290,7 +352,7 @@ def salvage(path: str | os.PathLike) -> int:
 
 
 def _msg_generation(m) -> int | None:
-    if m.topic in (TOPIC_STATS, TOPIC_BEST):
+    if m.topic in (TOPIC_STATS, TOPIC_BEST, TOPIC_RECRUITMENT):
         return int(m.data["generation"])
     return None
 
@@ -374,11 +436,13 @@ class RunLogWriter:
                                     allow_nan=False).encode("utf-8"))
         w.add_channel(TOPIC_STATS, STATS_SCHEMA)
         w.add_channel(TOPIC_BEST, BEST_SCHEMA)
+        if old is not None and any(m.topic == TOPIC_RECRUITMENT for m in old.messages):
+            w.add_channel(TOPIC_RECRUITMENT, RECRUITMENT_SCHEMA)   # else added with its first message
         out = []        # (generation, order, writer call) in generation order
         if old is not None:
             for i, m in enumerate(old.messages):
                 g = _msg_generation(m)
-                if m.topic in (TOPIC_STATS, TOPIC_BEST) and g in kept:
+                if m.topic in (TOPIC_STATS, TOPIC_BEST, TOPIC_RECRUITMENT) and g in kept:
                     out.append((g, i, lambda m=m: w.write_raw(m.topic, m.raw, m.log_time,
                                                               m.publish_time)))
         for g, (s, b) in (fill or {}).items():
@@ -388,22 +452,28 @@ class RunLogWriter:
         for _g, _i, write in sorted(out, key=lambda x: (x[0], x[1])):
             write()
 
-    def write_generation(self, gen: int, stats: Mapping[str, Any], best: Mapping[str, Any]) -> None:
+    def write_generation(self, gen: int, stats: Mapping[str, Any], best: Mapping[str, Any],
+                         recruitment: Mapping[str, Any] | None = None) -> None:
         """Log generation ``gen``: ``stats`` with keys ``terms`` ({term: {min, mean,
         max}} or {term: population values}), ``diversity``, ``eval_time_s``,
         ``evaluations`` (extra keys kept); ``best`` with ``fitness`` (float or
         sequence), ``metrics`` (dict), ``genes`` (1-D floats), extra keys kept.
-        Returns once both messages are on disk (flushed and fsynced)."""
+        ``recruitment``: the ``/generation/recruitment`` message (optional).
+        Returns once the messages are on disk (flushed and fsynced)."""
         gen = int(gen)
         if self.last_generation is not None and gen <= self.last_generation:
             raise ValueError(f"run log {self.path}: generation {gen} is not after "
                              f"the last logged generation {self.last_generation}")
         s = _normalise_stats(gen, stats)
         b = _normalise_best(gen, best)
+        r = None if recruitment is None else _normalise_recruitment(gen, recruitment)
         t = gen * NS_PER_GENERATION
         try:
             self._w.write(TOPIC_STATS, s, t)
             self._w.write(TOPIC_BEST, b, t)
+            if r is not None:
+                self._w.add_channel(TOPIC_RECRUITMENT, RECRUITMENT_SCHEMA)   # once
+                self._w.write(TOPIC_RECRUITMENT, r, t)
             self._w.flush(fsync=True)
         except OSError as exc:
             raise OSError(exc.errno, exc.strerror, str(self.path)) from None

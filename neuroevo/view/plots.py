@@ -15,7 +15,13 @@
 - ``recruitment.png``: for each unit, the muscle force at which each of its
   bursts starts (a first spike after at least ``burst_gap_s`` of silence),
   units ordered by type: with orderly recruitment (Henneman's size principle)
-  S units start at lower forces than FR, FR lower than FF.
+  S units start at lower forces than FR, FR lower than FF; the title gives
+  each muscle's rho and concordance (``neuroevo.analysis.recruitment``);
+- ``recruitment_rho.png`` and ``pulse_shares.png`` (from the run log's
+  ``/generation/recruitment`` records, skipped if there are none): per
+  generation, the best individual's rho per muscle (task and probe) against
+  the 97.5th percentile of its permutation null, and its share of pulses per
+  fibre type.
 
 ``trace`` is a normalised episode trace (``neuroevo.sim.episode_trace.episode_trace``)
 or anything it accepts (then pass ``params=`` or a ``dt_s`` in the trace), or a
@@ -211,10 +217,29 @@ def firing_vs_force(trace: dict, muscle: int, n_bins: int = 8) -> tuple[np.ndarr
     return 0.5 * (edges[:-1] + edges[1:]), prob
 
 
-def plot_recruitment(trace: dict, path: Path, burst_gap_s: float = 0.05) -> Path:
-    """Top: force at burst onset per unit, units ordered by muscle and type. Bottom:
-    each unit's firing probability per step against its muscle's force (size
-    principle: S units fire from low forces on, FF units only at high forces)."""
+def recruitment_title(trace: dict, burst_gap_s: float = 0.05, metrics: dict | None = None) -> str:
+    """``"muscle 1: rho 0.87, concordance 1.00 | muscle 2: ..."`` of a trace (or of
+    ``metrics``, a ``recruitment_metrics`` dict).  Unit size: ``c0`` at its
+    largest over the episode (C0 only falls from its nominal value)."""
+    if metrics is None:
+        from neuroevo.analysis.recruitment import recruitment_metrics
+        c0 = np.asarray(trace["c0"], dtype=float)
+        size = np.nanmax(c0, axis=0) if c0.size else np.ones(c0.shape[1])
+        size = np.where(np.isfinite(size) & (size > 0), size, 1.0)
+        metrics = recruitment_metrics(trace, c0_nominal=size, f_max_N=1.0, burst_gap_s=burst_gap_s)
+
+    def f(x):
+        return "n/a" if x is None else f"{x:.2f}"
+    return " | ".join(f"muscle {m}: rho {f(metrics[f'muscle{m}']['rho'])}, concordance "
+                      f"{f(metrics[f'muscle{m}']['concordance'])}" for m in (1, 2))
+
+
+def plot_recruitment(trace: dict, path: Path, burst_gap_s: float = 0.05,
+                     metrics: dict | None = None) -> Path:
+    """Top: force at burst onset per unit, units ordered by muscle and type; the
+    title gives rho and concordance per muscle (:func:`recruitment_title`).
+    Bottom: each unit's firing probability per step against its muscle's force
+    (size principle: S units fire from low forces on, FF units only at high forces)."""
     order = unit_order(trace)
     forces = recruitment_forces(trace, burst_gap_s)
     fig = plt.figure(figsize=(8.5, 6.4))
@@ -248,7 +273,70 @@ def plot_recruitment(trace: dict, path: Path, burst_gap_s: float = 0.05) -> Path
     for x in np.nonzero(np.diff(m))[0]:
         ax.axvline(x + 0.5, color="grey", lw=0.8)
     ax.set_ylabel("force at burst onset [N]")
-    ax.set_title("recruitment: force when each unit starts a burst (bar: median)")
+    ax.set_title("recruitment: force when each unit starts a burst (bar: median)\n"
+                 + recruitment_title(trace, burst_gap_s, metrics), fontsize=10)
+    return _save(fig, path)
+
+
+def _recruitment_records(records: Sequence[dict]) -> list[dict]:
+    return [r for r in records if r.get("recruitment")]
+
+
+def _num(x) -> float:
+    return np.nan if x is None else float(x)
+
+
+def plot_recruitment_rho(records: Sequence[dict], path: Path) -> Path | None:
+    """Per muscle: the generation's best individual's rho on the task and on the
+    probe, over generations, with the 97.5th percentile of rho's permutation null
+    (dashed: above it, a random order is unlikely).  None without records."""
+    recs = _recruitment_records(records)
+    if not recs:
+        return None
+    gens = np.array([r["generation"] for r in recs])
+    fig, axes = plt.subplots(1, 2, figsize=(9.5, 3.4), squeeze=False)
+    for ax, m in zip(axes[0], ("muscle1", "muscle2")):
+        for part, col in (("task", "#08519c"), ("probe", "#d62728")):
+            vals = [r["recruitment"].get(part) for r in recs]
+            if not any(vals):
+                continue
+            rho = np.array([_num(v[m]["rho"]) if v else np.nan for v in vals])
+            name = next((v.get("name") for v in vals if v and v.get("name")), part)
+            ax.plot(gens, rho, color=col, marker="." if len(gens) < 40 else None, lw=1.2,
+                    label=f"{part} ({name})" if part == "probe" else part)
+            null = np.array([_num(v[m]["rho_null_975"]) if v else np.nan for v in vals])
+            ax.plot(gens, null, color=col, ls="--", lw=0.8, alpha=0.7)
+        ax.axhline(0.0, color="grey", lw=0.6)
+        ax.set_ylim(-1.05, 1.05)
+        ax.set_title(f"{m}: rho(size, threshold) of the best (dashed: null 97.5 %)", fontsize=9)
+        ax.set_xlabel("generation")
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+        ax.legend(fontsize=7)
+    return _save(fig, path)
+
+
+def plot_pulse_shares(records: Sequence[dict], path: Path) -> Path | None:
+    """Per muscle: the generation's best individual's share of pulses per fibre
+    type (S, FR, FF) over generations, on the run's task (solid) and the probe
+    (dotted).  None without records."""
+    recs = _recruitment_records(records)
+    if not recs:
+        return None
+    gens = np.array([r["generation"] for r in recs])
+    fig, axes = plt.subplots(1, 2, figsize=(9.5, 3.4), squeeze=False)
+    for ax, m in zip(axes[0], ("muscle1", "muscle2")):
+        for part, ls in (("task", "-"), ("probe", ":")):
+            vals = [r["recruitment"].get(part) for r in recs]
+            if not any(vals):
+                continue
+            for t in TYPE_NAMES:
+                y = np.array([_num(v[m]["pulse_share"].get(t)) if v else np.nan for v in vals])
+                ax.plot(gens, y, color=TYPE_COLORS[t], ls=ls, lw=1.2, label=f"{t} ({part})")
+        ax.set_ylim(-0.03, 1.03)
+        ax.set_title(f"{m}: share of pulses by fibre type (best individual)", fontsize=9)
+        ax.set_xlabel("generation")
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+        ax.legend(fontsize=7, ncol=2)
     return _save(fig, path)
 
 
@@ -263,6 +351,11 @@ def make_plots(trace: Any, run_log_records: Sequence[dict] | None, out_dir: str 
     p = plot_fitness_terms(list(run_log_records or []), out / "fitness_terms.png")
     if p is not None:
         written.append(p)
+    for fn, name in ((plot_recruitment_rho, "recruitment_rho.png"),
+                     (plot_pulse_shares, "pulse_shares.png")):
+        p = fn(list(run_log_records or []), out / name)
+        if p is not None:
+            written.append(p)
     if trace is not None:
         episodes = list(trace) if isinstance(trace, (list, tuple)) else [trace]
         episodes = [t if isinstance(t, dict) and "unit_types" in t and "time_s" in t

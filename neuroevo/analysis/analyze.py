@@ -1,0 +1,419 @@
+"""``neuroevo analyze``: the recruitment of one genome, on its run's task and on a fixed probe.
+
+``analyze_genome(cfg, genes, *, probe="ramp", permutations=0, seed=0) -> dict``
+evaluates ``genes`` ``(n_genes,)`` of the experiment ``cfg`` with a trace
+(``neuroevo.evaluate(..., trace_individuals=[0])``), on
+
+- the run's own task episodes (those of ``generation``, with the global
+  individual index ``index``, so that a run's best reproduces its logged cost),
+- a fixed **probe** (:data:`PROBES`, e.g. ``"ramp"``): a task with fixed
+  parameters, the same for every run, so that runs can be compared,
+
+measures both with :func:`neuroevo.analysis.recruitment.recruitment_metrics`
+and returns one JSON-ready dict (keys in ``docs/recruitment.md``, "The JSON of
+analyze").  ``analyze_run(run_dir, ...)`` does the same for a run folder's
+best genome (newest checkpoint), a given generation's best (run log) or a
+genome file.
+
+``permutations=K > 0`` adds Dideriksen et al.'s (2013) functional-advantage
+test: the genome re-evaluated with its motoneuron-to-unit assignment permuted
+within each muscle, once in size order
+(:func:`~neuroevo.analysis.recruitment.size_order_assignment` of the
+thresholds measured on the probe, else on the task) and ``K`` times at random
+(:func:`~neuroevo.analysis.recruitment.random_assignment`, numpy Generator
+seeded with ``seed``); each cost and its difference from the original.
+
+How the assignment is permuted (:func:`motoneuron_gene_index`): in the direct
+encoding a motoneuron has no outgoing synapse (it only drives its own motor
+unit, ``mn{m} -> unit m``), and every motoneuron has the same template of
+incoming connections.  So moving all of a motoneuron's genes (its incoming
+weights, bias, membrane time constant, and its masks and delays when those are
+evolved) to another motoneuron's slots gives exactly the network whose
+motoneuron that drove unit ``i`` now drives unit ``assign[i]``; the network's
+other neurons see nothing of it (same weights, same summation order), so the
+identity gives the same bits and a permuted genome is a plain genome of the
+same encoding.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from core.errors import UserError
+from neuroevo.analysis.recruitment import (TYPE_NAMES, random_assignment, recruitment_metrics,
+                                           size_order_assignment, unit_sizes)
+from neuroevo.runs.recruitment_log import SUMMARY_KEYS, aggregate_episodes
+from neuroevo.sim.probes import PROBES, resolve_probe
+
+__all__ = ["PROBES", "FORMAT", "VERSION", "SUMMARY_KEYS", "analyze_genome", "analyze_run",
+           "resolve_probe", "motoneuron_gene_index", "permute_motoneurons", "aggregate_episodes",
+           "summary_text", "genome_for_run"]
+
+FORMAT = "neuroevo-analysis"
+VERSION = 1
+
+# ---------------------------------------------------------------------------
+# motoneuron reassignment
+# ---------------------------------------------------------------------------
+def motoneuron_gene_index(encoding: Any, assign: Sequence[int]) -> np.ndarray:
+    """``(n_genes,)`` int64 ``idx`` with ``new_genes = old_genes[idx]``: the genome
+    whose motoneuron that drove unit ``i`` drives unit ``assign[i]``.
+
+    ``assign``: (n_mu,) a permutation of 0..n_mu-1 (the convention of
+    :func:`~neuroevo.analysis.recruitment.size_order_assignment`).  Only the
+    per-motoneuron genes move (module docstring); encodings other than the
+    direct one may provide ``encoding.motoneuron_gene_index(assign)``."""
+    own = getattr(encoding, "motoneuron_gene_index", None)
+    if callable(own):
+        return np.asarray(own(assign), dtype=np.int64)
+    if getattr(encoding, "name", None) != "direct":
+        raise UserError(f"permutations: encoding {getattr(encoding, 'name', encoding)!r} does not "
+                        f"say how its motoneurons map to motor units")
+    a = np.asarray(assign, dtype=np.int64)
+    n_mu, ni = encoding.n_mu, encoding.n_inter
+    if a.shape != (n_mu,) or not np.array_equal(np.sort(a), np.arange(n_mu)):
+        raise ValueError(f"assign must be a permutation of 0..{n_mu - 1}, got {a.tolist()}")
+    inv = np.argsort(a)                       # new motoneuron j takes old motoneuron inv[j]
+    idx = np.arange(encoding.n_genes, dtype=np.int64)
+    post = encoding.post_idx
+    mn_conn = [np.flatnonzero(post == ni + m) for m in range(n_mu)]  # same pre order for each m
+    for name, sl in encoding.slices.items():
+        if name in ("w", "mask", "delay"):
+            for j in range(n_mu):
+                idx[sl.start + mn_conn[j]] = sl.start + mn_conn[inv[j]]
+        elif name in ("bias", "tau_m"):
+            for j in range(n_mu):
+                idx[sl.start + ni + j] = sl.start + ni + inv[j]
+    return idx
+
+
+def permute_motoneurons(encoding: Any, genes: np.ndarray, assign: Sequence[int]) -> np.ndarray:
+    """``genes`` ``(n_genes,)`` or ``(n, n_genes)`` with the motoneurons reassigned (``assign``)."""
+    g = np.asarray(genes, dtype=np.float64)
+    return np.ascontiguousarray(g[..., motoneuron_gene_index(encoding, assign)])
+
+
+# ---------------------------------------------------------------------------
+# evaluation
+# ---------------------------------------------------------------------------
+def _objects(cfg):
+    from neuroevo.config import resolve_encoding, resolve_plant
+
+    plant_params = resolve_plant(cfg)
+    encoding = resolve_encoding(cfg, plant_params)
+    return encoding, plant_params
+
+
+def _check_genes(encoding, genes) -> np.ndarray:
+    g = np.asarray(genes, dtype=np.float64)
+    if g.ndim != 1 or g.shape[0] != encoding.n_genes:
+        raise UserError(f"genome: {g.shape[-1] if g.ndim else 0} genes, the experiment's encoding "
+                        f"{encoding.name!r} has {encoding.n_genes}")
+    if not np.all(np.isfinite(g)):
+        raise UserError("genome: NaN or infinite genes")
+    return g
+
+
+def _window(w, duration_s):
+    return None if w is None else (float(w[0]), float(w[1]))
+
+
+def _traced(genes2d, encoding, task, plant_params, seed, generation, index_offset, rows):
+    """``(metrics, {row: [episode trace, ...]})``."""
+    import neuroevo
+    from neuroevo.sim.episode_trace import episode_trace
+    from neuroevo.sim.evaluate import task_plant
+
+    m = neuroevo.evaluate(genes2d, encoding, task, plant_params, seed, generation,
+                          index_offset=index_offset, trace_individuals=list(rows))
+    params = task_plant(task, plant_params)
+    out = {}
+    for r in rows:
+        tr = m.trace[r]
+        out[r] = [episode_trace(tr, e, params=params, dt_s=tr["dt_s"]) for e in range(m.n_episodes)]
+    return m, out
+
+
+def _scores(metrics, fitness, n):
+    from neuroevo.config import FITNESS_TERMS
+    from neuroevo.evolution.fitness import score_metrics
+
+    s = score_metrics(metrics, fitness, n)
+    fit = [float(s.score[i]) if fitness.mode == "weighted" else s.fit[i].tolist() for i in range(n)]
+    terms = [{t: float(s.terms[i, k]) for k, t in enumerate(FITNESS_TERMS)} for i in range(n)]
+    return s.score.astype(float).tolist(), fit, terms, s.diverged.astype(int).tolist()
+
+
+def _metrics_of(traces, c0, fmax, hold_w, thr_w):
+    return [recruitment_metrics(t, c0_nominal=c0, f_max_N=fmax, hold_window=hold_w,
+                                threshold_window=thr_w) for t in traces]
+
+
+def _evaluate_costs(genes2d, encoding, task, plant_params, seed, generation, index, fitness):
+    """Weighted costs ``(n,)`` of several genomes on ``task``'s episodes, each as
+    individual ``index`` (the same encoder noise as the original)."""
+    import neuroevo
+
+    if task.encoder_noise_sigma == 0.0:
+        m = neuroevo.evaluate(genes2d, encoding, task, plant_params, seed, generation,
+                              index_offset=index)
+        return _scores(m, fitness, genes2d.shape[0])[0]
+    out = []
+    for g in genes2d:
+        m = neuroevo.evaluate(g[None, :], encoding, task, plant_params, seed, generation,
+                              index_offset=index)
+        out.append(_scores(m, fitness, 1)[0][0])
+    return out
+
+
+def analyze_genome(cfg, genes, *, probe: Any = "ramp", permutations: int = 0, seed: int = 0,
+                   generation: int = 0, index: int = 0, logged_fitness: Any = None,
+                   source: Mapping | None = None, keep_traces: bool = False) -> dict:
+    """The recruitment analysis of one genome (module docstring; keys in docs/recruitment.md).
+
+    cfg: an ``ExperimentConfig``; genes: ``(n_genes,)`` of its encoding.
+    probe: a :data:`PROBES` name, a probe dict, or None (no probe).
+    permutations: K >= 0 random reassignments (0: no permutation test).
+    seed: seed of the random reassignments (``numpy.random.default_rng(seed)``).
+    generation, index: the task episodes (``task.make_episodes(cfg.seed,
+    generation)``) and the global individual index (encoder noise) to evaluate with.
+    logged_fitness: the fitness a run log recorded for it (then ``task.matches``
+    says whether the re-evaluation reproduces it bit for bit).
+    source: where the genome came from (copied into ``genome``).
+    keep_traces: also return the episode traces under ``"_traces"`` (not JSON;
+    for plots), ``{"task": [...], "probe": [...]}``.
+    """
+    from neuroevo.runs.runlog import genes_sha256
+    from neuroevo.sim.evaluate import task_plant
+
+    t_start = time.perf_counter()
+    if isinstance(permutations, bool) or not isinstance(permutations, (int, np.integer)) \
+            or permutations < 0:
+        raise UserError(f"--permutations: expected an integer >= 0, got {permutations!r}")
+    encoding, plant_params = _objects(cfg)
+    g = _check_genes(encoding, genes)
+    pr = resolve_probe(probe)
+    task = cfg.task
+    c0, _ = unit_sizes(task_plant(task, plant_params))
+    out: dict[str, Any] = {
+        "format": FORMAT, "version": VERSION,
+        "genome": {**dict(source or {}), "generation": int(generation), "index": int(index),
+                   "genes_sha256": genes_sha256(g), "n_genes": int(g.size),
+                   "encoding": encoding.name},
+        "experiment": {"name": cfg.name, "seed": int(cfg.seed)},
+    }
+    traces_kept: dict[str, list] = {}
+
+    # (a) the run's own task
+    m, tr = _traced(g[None, :], encoding, task, plant_params, cfg.seed, generation, index, [0])
+    c0, fmax = unit_sizes(task_plant(task, plant_params))
+    cost, fit, terms, div = _scores(m, cfg.fitness, 1)
+    hold_w = (float(task.settle_s), float(task.duration_s))
+    per_ep = _metrics_of(tr[0], c0, fmax, hold_w, None)
+    matches = None
+    if logged_fitness is not None:
+        a = np.asarray(fit[0], dtype=np.float64)
+        b = np.asarray(logged_fitness, dtype=np.float64)
+        matches = bool(a.shape == b.shape and a.tobytes() == b.tobytes())
+    out["plant"] = {"c0_nominal_gf": c0.tolist(), "f_max_N": fmax.tolist(),
+                    "unit_names": list(tr[0][0]["unit_names"]),
+                    "unit_types": list(tr[0][0]["unit_types"]),
+                    "unit_muscle": [int(x) for x in tr[0][0]["unit_muscle"]]}
+    out["task"] = {"name": task.name, "task": task.model_dump(mode="json"),
+                   "n_episodes": m.n_episodes, "cost": cost[0], "fitness": fit[0],
+                   "terms": terms[0], "diverged": div[0], "logged_fitness": logged_fitness,
+                   "matches": matches, "hold_window_s": list(hold_w), "threshold_window_s": None,
+                   **aggregate_episodes(per_ep), "episodes": per_ep}
+    if keep_traces:
+        traces_kept["task"] = tr[0]
+
+    # (b) the probe
+    out["probe"] = None
+    if pr is not None:
+        pt = pr["task"]
+        pm_, ptr = _traced(g[None, :], encoding, pt, plant_params, cfg.seed, 0, 0, [0])
+        pc0, pfmax = unit_sizes(task_plant(pt, plant_params))
+        pcost, pfit, pterms, pdiv = _scores(pm_, cfg.fitness, 1)
+        pw_hold = _window(pr["hold_window_s"], pt.duration_s)
+        pw_thr = _window(pr["threshold_window_s"], pt.duration_s)
+        pep = _metrics_of(ptr[0], pc0, pfmax, pw_hold, pw_thr)
+        out["probe"] = {"name": pr["name"], "description": pr["description"],
+                        "task": pr["task_dict"], "n_episodes": pm_.n_episodes,
+                        "cost": pcost[0], "fitness": pfit[0], "terms": pterms[0],
+                        "diverged": pdiv[0],
+                        "hold_window_s": None if pw_hold is None else list(pw_hold),
+                        "threshold_window_s": None if pw_thr is None else list(pw_thr),
+                        **aggregate_episodes(pep), "settings": pep[0]["settings"]}
+        if keep_traces:
+            traces_kept["probe"] = ptr[0]
+
+    # (c) Dideriksen et al.'s test
+    out["permutations"] = None
+    if permutations > 0:
+        ref = out["probe"] if out["probe"] is not None else out["task"]
+        mus = np.asarray(out["plant"]["unit_muscle"], dtype=np.int64)
+        so = size_order_assignment({"muscle1": ref["muscle1"], "muscle2": ref["muscle2"]}, c0, mus)
+        rng = np.random.default_rng(int(seed))
+        assigns = [so] + [random_assignment(mus, rng) for _ in range(int(permutations))]
+        genes_p = np.stack([permute_motoneurons(encoding, g, a) for a in assigns])
+        costs = _evaluate_costs(genes_p, encoding, task, plant_params, cfg.seed, generation,
+                                index, cfg.fitness)
+        pcosts = None
+        if out["probe"] is not None:
+            pcosts = _evaluate_costs(genes_p, encoding, pr["task"], plant_params, cfg.seed, 0, 0,
+                                     cfg.fitness)
+
+        def row(i):
+            r = {"assignment": [int(x) for x in assigns[i]], "cost": float(costs[i]),
+                 "delta": float(costs[i] - cost[0])}
+            if pcosts is not None:
+                r["probe_cost"] = float(pcosts[i])
+                r["probe_delta"] = float(pcosts[i] - out["probe"]["cost"])
+            return r
+
+        rand = [row(i) for i in range(1, len(assigns))]
+        rc = np.array([r["cost"] for r in rand])
+        out["permutations"] = {
+            "k": int(permutations), "seed": int(seed),
+            "thresholds_from": "probe" if out["probe"] is not None else "task",
+            "original_cost": cost[0],
+            "original_probe_cost": None if out["probe"] is None else out["probe"]["cost"],
+            "size_order": row(0), "random": rand,
+            "random_cost_median": float(np.median(rc)),
+            "random_delta_median": float(np.median(rc) - cost[0]),
+            "share_random_below_original": float(np.mean(rc < cost[0])),
+            "share_random_below_size_order": float(np.mean(rc < costs[0])),
+        }
+    out["elapsed_s"] = time.perf_counter() - t_start
+    if keep_traces:
+        out["_traces"] = traces_kept
+    return out
+
+
+# ---------------------------------------------------------------------------
+# run folders
+# ---------------------------------------------------------------------------
+def genome_for_run(run_dir, *, generation: int | None = None, genome_file=None):
+    """``(cfg, genes (n_genes,), info)`` of a run folder: its best genome (the
+    newest checkpoint's hall-of-fame best; needs a checkpoint), the best of
+    ``generation`` (run log), or the genome of ``genome_file`` (another encoding
+    or length refused).  ``info``: ``{"source", "run_dir", "path", "generation",
+    "index", "logged_fitness"}``.  Bad input raises :class:`UserError`."""
+    from neuroevo.runs import checkpoint as ck
+    from neuroevo.runs.replay import _select_record, genome_from_file
+    from neuroevo.runs.run import load_run_config
+    from neuroevo.runs.runlog import genes_sha256, read_generations, runlog_path
+
+    run_dir = Path(run_dir)
+    cfg = load_run_config(run_dir)
+    info: dict[str, Any] = {"run_dir": str(run_dir), "path": None, "logged_fitness": None}
+    if genome_file is not None:
+        encoding, _ = _objects(cfg)
+        genes = genome_from_file(genome_file, encoding)
+        info.update(source="file", path=str(genome_file),
+                    generation=int(generation) if generation is not None else 0, index=0)
+        return cfg, genes, info
+    records = []
+    if runlog_path(run_dir).is_file():
+        try:
+            records = read_generations(runlog_path(run_dir))
+        except ValueError as exc:
+            raise UserError(f"{runlog_path(run_dir)}: unreadable run log ({exc})") from None
+    if generation is not None:
+        rec = _select_record(run_dir, records, generation)
+        genes = np.asarray(rec["best"]["genes"], dtype=np.float64)
+        info.update(source="generation", generation=int(rec["generation"]),
+                    index=int(rec["best"].get("index", 0)), logged_fitness=rec["best"]["fitness"])
+        return cfg, genes, info
+    meta, arrays, _path = ck.load_latest(run_dir)          # UserError without a checkpoint
+    genes = np.asarray(arrays["hof_genes"][0], dtype=np.float64)
+    sha = genes_sha256(genes)
+    info.update(source="checkpoint", generation=int(meta["generation"]), index=0,
+                checkpoint_generation=int(meta["generation"]))
+    for r in records:                                      # where the run log first logged it
+        if r["best"].get("genes_sha256") == sha:
+            info.update(generation=int(r["generation"]), index=int(r["best"].get("index", 0)),
+                        logged_fitness=r["best"]["fitness"])
+            break
+    return cfg, genes, info
+
+
+def analyze_run(run_dir, *, generation: int | None = None, genome_file=None,
+                probe: Any = "ramp", permutations: int = 0, seed: int = 0,
+                keep_traces: bool = False) -> dict:
+    """:func:`analyze_genome` of a run folder's genome (:func:`genome_for_run`):
+    on the run's task episodes of the genome's generation with its index, so a
+    logged best reproduces its logged cost (``task.matches``)."""
+    if isinstance(permutations, bool) or not isinstance(permutations, (int, np.integer)) \
+            or permutations < 0:
+        raise UserError(f"--permutations: expected an integer >= 0, got {permutations!r}")
+    resolve_probe(probe)                                     # bad names before any work
+    cfg, genes, info = genome_for_run(run_dir, generation=generation, genome_file=genome_file)
+    src = {k: info[k] for k in ("source", "run_dir", "path")}
+    if "checkpoint_generation" in info:
+        src["checkpoint_generation"] = info["checkpoint_generation"]
+    return analyze_genome(cfg, genes, probe=probe, permutations=permutations, seed=seed,
+                          generation=info["generation"], index=info["index"],
+                          logged_fitness=info["logged_fitness"], source=src,
+                          keep_traces=keep_traces)
+
+
+# ---------------------------------------------------------------------------
+# text
+# ---------------------------------------------------------------------------
+def _fmt(x, nd=3):
+    if x is None:
+        return "-"
+    if isinstance(x, float):
+        return f"{x:.{nd}f}" if abs(x) >= 10 ** -nd or x == 0 else f"{x:.2e}"
+    return str(x)
+
+
+def _types(d):
+    return " ".join(f"{t} {_fmt(d.get(t))}" for t in TYPE_NAMES if d.get(t) is not None)
+
+
+def _block(title: str, part: Mapping) -> list[str]:
+    lines = [f"{title}: cost {_fmt(part['cost'], 6)}"
+             + (f" (diverged episodes: {part['diverged']})" if part.get("diverged") else "")]
+    for m in ("muscle1", "muscle2"):
+        d = part[m]
+        thr = " ".join("-" if x is None else f"{x:.2f}" for x in d["threshold_fraction"])
+        lines += [f"  {m}: rho {_fmt(d['rho'])} (null 97.5 % {_fmt(d['rho_null_975'])}), "
+                  f"concordance {_fmt(d['concordance'])}, switches/s {_fmt(d['switches_per_s'])}, "
+                  f"force CV {_fmt(d['force_cv'])}",
+                  f"    pulse share {_types(d['pulse_share'])}; min C0 ratio {_types(d['min_c0_ratio'])}",
+                  f"    thresholds [fraction of max force] {thr}"]
+    return lines
+
+
+def summary_text(res: Mapping) -> str:
+    """A few lines for the command line (the JSON has everything)."""
+    gi = res["genome"]
+    src = gi.get("source", "genome")
+    where = gi.get("path") or gi.get("run_dir") or ""
+    lines = [f"analyze: {where} ({src}), generation {gi['generation']}, individual {gi['index']}, "
+             f"genes sha256 {gi['genes_sha256'][:16]}..."]
+    t = res["task"]
+    head = f"task {t['name']} ({t['n_episodes']} episodes)"
+    if t.get("matches") is not None:
+        head += f" [logged {_fmt(t['logged_fitness'], 6)}: " \
+                f"{'equal bit for bit' if t['matches'] else 'DIFFERENT'}]"
+    lines += _block(head, t)
+    if res.get("probe"):
+        p = res["probe"]
+        lines += _block(f"probe {p['name']}", p)
+    pm = res.get("permutations")
+    if pm:
+        so = pm["size_order"]
+        lines.append(f"permutations (thresholds from the {pm['thresholds_from']}): original cost "
+                     f"{_fmt(pm['original_cost'], 6)}; size order {_fmt(so['cost'], 6)} "
+                     f"(delta {so['delta']:+.3g}); {pm['k']} random: median "
+                     f"{_fmt(pm['random_cost_median'], 6)} (delta {pm['random_delta_median']:+.3g}),"
+                     f" {100 * pm['share_random_below_original']:.0f} % below the original")
+    lines.append(f"({res['elapsed_s']:.1f} s)")
+    return "\n".join(lines)
