@@ -15,7 +15,13 @@ from neuroevo.runs.mcap_json import read_json_mcap
 from neuroevo.runs.replay import (STEP_TOPICS, TOPIC_JOINT, TOPIC_SCENE, TOPIC_TF, TOPIC_UNITS,
                              write_replay_mcap)
 
-SHARED = Path("/work/shared/foxglove-schemas")
+#: sha256 of Foxglove's published JSON schemas (foxglove/schemas, schemas/jsonschema), the
+#: files vendored in neuroevo/view/schemas; checked byte for byte against the published copy
+#: on 2026-12-15.  The test needs nothing outside the repository.
+FOXGLOVE_SHA256 = {
+    "FrameTransform.json": "2e69a6dede05bd8f860ac8492cb482c01ced5038281b7e8909648dab2f203c7a",
+    "SceneUpdate.json": "d06db9b671fee79f44bade5853a76e4ac3dce1902b6f619a241c802b7d06d138",
+}
 
 
 def _geom(obstacle=True):
@@ -32,13 +38,18 @@ def replay(tmp_path_factory):
     return path, traces, counts, read_json_mcap(path)
 
 
-@pytest.mark.parametrize("name", ["foxglove.FrameTransform", "foxglove.SceneUpdate"])
-def test_package_schemas_are_foxgloves(name):
+@pytest.mark.parametrize("name, required", [
+    ("foxglove.FrameTransform", {"timestamp", "parent_frame_id", "child_frame_id", "translation",
+                                 "rotation"}),
+    ("foxglove.SceneUpdate", {"deletions", "entities"})])
+def test_package_schemas_are_foxgloves(name, required):
+    import hashlib
     fname = name.split(".")[1] + ".json"
+    raw = (Path(fx.__file__).parent / "schemas" / fname).read_bytes()
+    assert hashlib.sha256(raw).hexdigest() == FOXGLOVE_SHA256[fname]     # the published bytes
     ours = fx.load_schema(name)
-    assert ours["title"] == name
-    if SHARED.exists():  # byte-identical to the published copy, where it is at hand
-        assert (SHARED / fname).read_text() == (Path(fx.__file__).parent / "schemas" / fname).read_text()
+    assert ours == json.loads(raw) and ours["title"] == name
+    assert required <= set(ours["properties"])
 
 
 def test_one_message_per_step_per_channel(replay):
@@ -55,10 +66,8 @@ def test_schema_names_and_foxglove_messages_validate(replay):
     _, _, _, c = replay
     assert c.topics[TOPIC_TF] == "foxglove.FrameTransform"
     assert c.topics[TOPIC_SCENE] == "foxglove.SceneUpdate"
-    tf_schema = json.loads((SHARED / "FrameTransform.json").read_text()) if SHARED.exists() \
-        else fx.load_schema("foxglove.FrameTransform")
-    sc_schema = json.loads((SHARED / "SceneUpdate.json").read_text()) if SHARED.exists() \
-        else fx.load_schema("foxglove.SceneUpdate")
+    tf_schema = fx.load_schema("foxglove.FrameTransform")      # the published bytes (test above)
+    sc_schema = fx.load_schema("foxglove.SceneUpdate")
     assert c.schemas["foxglove.FrameTransform"] == tf_schema
     tf_v = jsonschema.Draft202012Validator(tf_schema)
     sc_v = jsonschema.Draft202012Validator(sc_schema)
