@@ -120,11 +120,10 @@ def _folder_digest(run_dir: pathlib.Path) -> dict:
     return out
 
 
-@pytest.mark.parametrize("trials", [pytest.param(20, marks=pytest.mark.slow), 3])
-def test_two_writers_released_together_exactly_one_runs(tmp_path, trials):
-    """Two processes released from a barrier into the same --out, `trials` times:
-    exactly one runs each time, the other is refused (in use, or already a run), and
-    the folder equals a clean run of the config."""
+def test_two_writers_released_together_exactly_one_runs(tmp_path, trials=20):
+    """Two processes released from a barrier into the same --out, 20 times: exactly one
+    runs each time, the other is refused (in use, or already a run), and the folder
+    equals a clean run of the config.  (~13 s, most of it starting the two processes.)"""
     clean = tmp_path / "clean"
     start_run(tiny(2), clean, progress=False)
     want = _folder_digest(clean)
@@ -206,10 +205,13 @@ def test_replay_after_truncated_log_says_it_cannot_check(real_run, tmp_path, cap
     _truncate_log_to(run_dir, 0)
     meta, _a, _p = ck.load_latest(run_dir)
     res = replay_run(run_dir, out=tmp_path / "r.mcap")
-    assert res.genes_sha256 == meta["best_sha256"]
-    assert res.note and "\n" not in res.note and "cannot check" in res.note or res.matches
-    if res.matches is None:
-        assert "equal bit for bit" not in res.summary()
+    assert res.genes_sha256 == meta["best_sha256"]          # not generation 0's best
+    assert res.note and "\n" not in res.note and "no record of the run's best" in res.note
+    if res.matches is None:                                 # could not be checked at all
+        assert "cannot check" in res.note and "equal bit for bit" not in res.summary()
+    else:                                                   # equal to the checkpoint, not the log
+        assert res.matches is True and res.fitness == meta["best_fitness"]
+        assert "equal bit for bit to the checkpoint's score" in res.summary()
     # the command line: exit 0, one warning line, no claim of equality with the log
     code = main(["replay", str(run_dir), "--out", str(tmp_path / "r2.mcap")])
     o = capsys.readouterr()
