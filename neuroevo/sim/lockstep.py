@@ -112,8 +112,8 @@ assert len(_TRACE_NAMES) == 16, "trace_columns changed: name its new columns her
 (F_ERR2, F_OVER, F_SEG_OVER, F_SEG_DIR, F_DESENS, F_PAIN, F_WITHDRAW, F_PREV_TGT,
  F_MU1, F_M21, F_MU2, F_M22, F_ENERGY, F_C0_TOTAL) = range(14)
 NF = 14
-(I_ERR, I_PULSES, I_CONTACT, I_LIMIT, I_TOUCHED, I_WITHDRAW, I_ALIVE, I_BAD) = range(8)
-NI = 8
+(I_ERR, I_PULSES, I_CONTACT, I_LIMIT, I_TOUCHED, I_WITHDRAW, I_ALIVE, I_BAD, I_K) = range(9)
+NI = 9  # I_K: the pair's individual (q // n_ep), so that no step divides
 
 
 class LaneParams(NamedTuple):
@@ -126,7 +126,9 @@ class LaneParams(NamedTuple):
     else ``+0.0`` [mV]; ``w_inh`` the same, ``w`` where ``w < 0`` or NaN, else ``-0.0``;
     ``row_delay`` ``(n_pop, n_pre)`` int32, the delay [sub-steps] shared by every synapse
     of presynaptic neuron ``j``, or 0 when its delays differ (then delivery walks
-    ``w``/``delay`` synapse by synapse).
+    ``w``/``delay`` synapse by synapse); ``row_sign`` ``(n_pop, n_pre)`` int32, bit 0 set
+    when row ``j`` of ``w_exc`` holds a non-zero entry, bit 1 when ``w_inh`` does (an
+    all-zero row adds nothing and is skipped: under Dale's law every row has one sign).
     """
 
     decay_m: np.ndarray
@@ -137,6 +139,7 @@ class LaneParams(NamedTuple):
     w_exc: np.ndarray
     w_inh: np.ndarray
     row_delay: np.ndarray
+    row_sign: np.ndarray
 
 
 class EpisodeArrays(NamedTuple):
@@ -227,8 +230,10 @@ def lane_params(net: NetworkArrays, n_ep: int) -> LaneParams:
         row_delay = np.where(uniform, d[:, :, 0], 0).astype(np.int32)
     else:
         row_delay = np.ones(d.shape[:2], dtype=np.int32)
+    row_sign = ((w_exc != 0.0).any(axis=2).astype(np.int32)
+                | (2 * (w_inh != 0.0).any(axis=2)).astype(np.int32))
     return LaneParams(**rep, w_exc=np.ascontiguousarray(w_exc), w_inh=np.ascontiguousarray(w_inh),
-                      row_delay=np.ascontiguousarray(row_delay))
+                      row_delay=np.ascontiguousarray(row_delay), row_sign=np.ascontiguousarray(row_sign))
 
 
 @njit(cache=True, error_model="numpy")
@@ -293,50 +298,60 @@ def _lif(v, i_e, i_i, refr, re, ri, spk, fired_step, count, decay_m, bias_term, 
 
 
 @law_inline
-def _deliver(slot, q, spk_in, spk_post, fired, w_exc, w_inh, row_delay, w, delay, ring_e, ring_i):
-    """Schedule pair ``q``'s presynaptic spikes of this sub-step into its rings at ``slot + delay``.
+def _deliver(slot, q0, nb, n_ep, alive, spk_in, spk_post, fired, w_exc, w_inh, row_delay, row_sign,
+             w, delay, ring_e, ring_i):
+    """Schedule the block's presynaptic spikes of this sub-step into the rings at ``slot + delay``.
 
-    ``spk_in (n_in,)``, ``spk_post (n_post,)`` the pair's spikes; ``fired (n_pre,)`` scratch;
-    the individual's rows ``w_exc, w_inh, w, delay (n_pre, n_post)``, ``row_delay (n_pre,)``;
-    ``ring_e, ring_i (ring_len, n_pairs, n_post)``.  Same additions, same order, as
+    Lane ``b`` is pair ``q0 + b`` (individual ``(q0 + b) // n_ep``); ``alive (n_pairs, NI)``
+    (column ``I_ALIVE``); ``spk_in (nb * n_in,)``, ``spk_post (nb * n_post,)`` the block's
+    spikes; ``fired (n_pre,)`` scratch; per individual ``w_exc, w_inh, w, delay (n_pop, n_pre,
+    n_post)``, ``row_delay, row_sign (n_pop, n_pre)``; ``ring_e, ring_i (ring_len, n_pairs,
+    n_post)``.  Per lane, the same non-zero additions in the same order as
     :func:`genomes.network.network_substep`.
     """
-    n_in = spk_in.shape[0]
-    n_pre = w.shape[0]
-    n_post = w.shape[1]
+    n_pre = w.shape[1]
+    n_post = w.shape[2]
+    n_in = spk_in.shape[0] // nb
     L = ring_e.shape[0]
-    n_f = 0
-    for j in range(n_in):  # branch-free list of the spiking presynaptic neurons, ascending
-        fired[n_f] = j
-        n_f += spk_in[j]
-    for j in range(n_in, n_pre):
-        fired[n_f] = j
-        n_f += spk_post[j - n_in]
-    for a in range(n_f):
-        j = fired[a]
-        d = row_delay[j]
-        if d > 0:  # one delay for the whole row: two vector adds of precomputed rows
-            s = slot + d
-            if s >= L:
-                s -= L
-            re = ring_e[s, q]
-            ri = ring_i[s, q]
-            we = w_exc[j]
-            wi = w_inh[j]
-            for i in range(n_post):
-                re[i] += we[i]
-                ri[i] += wi[i]
-        else:  # mixed delays: synapse by synapse, as genomes.network.network_substep
-            for i in range(n_post):
-                wij = w[j, i]
-                if wij != 0.0:
-                    s = slot + delay[j, i]
-                    if s >= L:
-                        s -= L
-                    if wij > 0.0:
-                        ring_e[s, q, i] += wij
-                    else:
-                        ring_i[s, q, i] += wij
+    for b in range(nb):
+        q = q0 + b
+        if alive[q, I_ALIVE] == 0:
+            continue
+        k = alive[q, I_K]
+        s_in = spk_in[b * n_in:(b + 1) * n_in]  # views: indices known >= 0, no wrap-around code
+        s_post = spk_post[b * n_post:(b + 1) * n_post]
+        n_f = 0
+        for j in range(n_in):  # branch-free list of the spiking presynaptic neurons, ascending
+            fired[n_f] = j
+            n_f += s_in[j]
+        for j in range(n_pre - n_in):
+            fired[n_f] = n_in + j
+            n_f += s_post[j]
+        for a in range(n_f):
+            j = fired[a]
+            d = row_delay[k, j]
+            if d > 0:  # one delay for the whole row: vector adds of precomputed rows
+                s = slot + d
+                if s >= L:
+                    s -= L
+                sg = row_sign[k, j]
+                if sg & 1:
+                    for i in range(n_post):
+                        ring_e[s, q, i] += w_exc[k, j, i]
+                if sg & 2:
+                    for i in range(n_post):
+                        ring_i[s, q, i] += w_inh[k, j, i]
+            else:  # mixed delays: synapse by synapse, as genomes.network.network_substep
+                for i in range(n_post):
+                    wij = w[k, j, i]
+                    if wij != 0.0:
+                        s = slot + delay[k, j, i]
+                        if s >= L:
+                            s -= L
+                        if wij > 0.0:
+                            ring_e[s, q, i] += wij
+                        else:
+                            ring_i[s, q, i] += wij
 
 
 @law_inline
@@ -570,6 +585,7 @@ def _run_block(q0, q1, plant, net, lp, ep, st, out):
     pe = lp.prop_e[q0:q1].reshape(nb * n_post)
     pi = lp.prop_i[q0:q1].reshape(nb * n_post)
     th = lp.theta[q0:q1].reshape(nb * n_post)
+    fired = st.fired[q0]  # the block's delivery scratch (n_pre,)
 
     for q in range(q0, q1):
         e = q % n_ep
@@ -577,6 +593,7 @@ def _run_block(q0, q1, plant, net, lp, ep, st, out):
         st.facc[q][:] = 0.0
         st.iacc[q][:] = 0
         st.iacc[q, I_ALIVE] = 1
+        st.iacc[q, I_K] = q // n_ep
         c0_total = 0.0
         for u in range(n_mu):
             c0_total += pmu[PMU_C0_NOM, u]
@@ -608,16 +625,15 @@ def _run_block(q0, q1, plant, net, lp, ep, st, out):
             _lif(v, i_e, i_i, refr, st.ring_e[slot, q0:q1].reshape(nb * n_post),
                  st.ring_i[slot, q0:q1].reshape(nb * n_post), spk_post, fired_step, count,
                  dm, bt, pe, pi, th, decay_e, decay_i, v_reset, n_ref)
-            for q in range(q0, q1):
-                if st.iacc[q, I_ALIVE] == 0:
-                    continue
-                k = q // n_ep
-                sin_q = st.spk_in[q]
-                spost_q = st.spk_post[q]
-                _deliver(slot, q, sin_q, spost_q, st.fired[q], lp.w_exc[k], lp.w_inh[k],
-                         lp.row_delay[k], net.w[k], net.delay[k], st.ring_e, st.ring_i)
-                if record:
+            _deliver(slot, q0, nb, n_ep, st.iacc, spk_in, spk_post, fired, lp.w_exc, lp.w_inh,
+                     lp.row_delay, lp.row_sign, net.w, net.delay, st.ring_e, st.ring_i)
+            if record:
+                for q in range(q0, q1):
+                    if st.iacc[q, I_ALIVE] == 0:
+                        continue
                     tr = out.trace[q]
+                    sin_q = st.spk_in[q]
+                    spost_q = st.spk_post[q]
                     for m in range(n_mu):
                         tr[step, tcol[TC_MN_SPIKES] + m] += spost_q[n_inter + m]
                     for j in range(n_in):
