@@ -47,7 +47,7 @@ from core.errors import UserError
 from neuroevo.analysis.recruitment import (TYPE_NAMES, random_assignment, recruitment_metrics,
                                            size_order_assignment, unit_sizes)
 from neuroevo.runs.recruitment_log import SUMMARY_KEYS, aggregate_episodes
-from neuroevo.sim.probes import PROBES, resolve_probe
+from neuroevo.sim.probes import PROBE_SEED, PROBES, resolve_probe
 
 __all__ = ["PROBES", "FORMAT", "VERSION", "SUMMARY_KEYS", "analyze_genome", "analyze_run",
            "resolve_probe", "motoneuron_gene_index", "permute_motoneurons", "aggregate_episodes",
@@ -235,7 +235,7 @@ def analyze_genome(cfg, genes, *, probe: Any = "ramp", permutations: int = 0, se
     out["probe"] = None
     if pr is not None:
         pt = pr["task"]
-        pm_, ptr = _traced(g[None, :], encoding, pt, plant_params, cfg.seed, 0, 0, [0])
+        pm_, ptr = _traced(g[None, :], encoding, pt, plant_params, PROBE_SEED, 0, 0, [0])
         pc0, pfmax = unit_sizes(task_plant(pt, plant_params))
         pcost, pfit, pterms, pdiv = _scores(pm_, cfg.fitness, 1)
         pw_hold = _window(pr["hold_window_s"], pt.duration_s)
@@ -264,7 +264,7 @@ def analyze_genome(cfg, genes, *, probe: Any = "ramp", permutations: int = 0, se
                                 index, cfg.fitness)
         pcosts = None
         if out["probe"] is not None:
-            pcosts = _evaluate_costs(genes_p, encoding, pr["task"], plant_params, cfg.seed, 0, 0,
+            pcosts = _evaluate_costs(genes_p, encoding, pr["task"], plant_params, PROBE_SEED, 0, 0,
                                      cfg.fitness)
 
         def row(i):

@@ -55,6 +55,7 @@ DEFAULT_KNOBS: dict = {
     "bias_first_mv": (15.0, 10.0),
     "span_mv": (25.0, 20.0),
     "drive_range": 8.0,
+    "cmd_profile": "near90",
 }
 
 
@@ -72,6 +73,11 @@ def size_principle_genes(encoding, plant_params, **knobs) -> np.ndarray:
     (largest) unit needs; drive_range: shape of the spread, exponential in
     rank (Fuglevand et al. 1993: thresholds ``d0 * drive_range ** frac``
     rescaled to [d0, d0 + span]).
+    cmd_profile: which command neurons the ``"cmd"`` weight reaches:
+    ``"near90"`` (the two tuned nearest 90 deg, weight 1 each) or ``"sin"``
+    (every one, weighted by the sine of its preferred angle, like the
+    weight's torque; tried: better at 90 deg, not at 60 deg, order on the
+    probe closer to the test's limits, so not the default).
     """
     k = {**DEFAULT_KNOBS, **knobs}
     unknown = set(knobs) - set(DEFAULT_KNOBS)
@@ -113,13 +119,18 @@ def size_principle_genes(encoding, plant_params, **knobs) -> np.ndarray:
         genes[sl["sign"]] = 1.0
     # weights: (pre neuron, muscle) -> weight
     centers = np.linspace(0.0, np.pi, p.n_cmd) if p.n_cmd > 1 else np.full(1, np.pi / 2)
-    near = [encoding.n_sens + int(c) for c in np.argsort(np.abs(centers - np.pi / 2))[:2]]
+    if k["cmd_profile"] == "sin":       # each command neuron by sin(its preferred angle)
+        cmd_w = {encoding.n_sens + c: float(np.sin(centers[c])) for c in range(p.n_cmd)}
+    elif k["cmd_profile"] == "near90":  # the two tuned nearest 90 deg
+        cmd_w = {encoding.n_sens + int(c): 1.0
+                 for c in np.argsort(np.abs(centers - np.pi / 2), kind="stable")[:2]}
+    else:
+        raise ValueError(f"cmd_profile: 'near90' or 'sin', got {k['cmd_profile']!r}")
     src: dict[tuple[int, int], float] = {}
     for m, drive in ((1, k["drive1"]), (2, k["drive2"])):
         for ch, wv in drive.items():
-            pres = near if ch == "cmd" else [names[ch]]
-            for pre in pres:
-                src[(pre, m)] = float(wv)
+            for pre, scale in (cmd_w.items() if ch == "cmd" else [(names[ch], 1.0)]):
+                src[(pre, m)] = float(wv) * scale
     w = np.zeros(encoding.n_conn)
     for c in range(encoding.n_conn):
         post, pre = int(encoding.post_idx[c]), int(encoding.pre_idx[c])

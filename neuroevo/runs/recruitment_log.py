@@ -10,7 +10,7 @@ log's ``/generation/recruitment`` topic (``neuroevo.runs.runlog.RECRUITMENT_SCHE
 
     {"generation": int, "index": int, "genes_sha256": str, "elapsed_s": float,
      "reused": bool (parts taken from an earlier generation's identical genome),
-     "task":  {"muscle1": {...}, "muscle2": {...}},
+     "task":  {"muscle1": {...}, "muscle2": {...}} or null,
      "probe": {"name": "ramp", "muscle1": {...}, "muscle2": {...}} or null}
 
 Per muscle the keys :data:`SUMMARY_KEYS` of
@@ -19,8 +19,11 @@ Per muscle the keys :data:`SUMMARY_KEYS` of
 ``pulse_share`` and ``min_c0_ratio`` (per type), ``switches_per_s``,
 ``force_cv``, ``threshold_fraction`` (per unit).
 
-Switch: the environment variable ``NEUROEVO_RECRUITMENT_LOG``: ``1`` (default:
-task and probe), ``task`` (task only), ``0`` (off: no recruitment messages).
+Switch: the environment variable ``NEUROEVO_RECRUITMENT_LOG``: ``probe`` or ``1``
+(the default: the probe only, the comparable figure), ``both`` (probe and the
+run's task episodes, about twice the cost), ``task`` (the task only), ``0`` (off:
+no recruitment messages).  The cost (``docs/recruitment.md``) is why the task
+part is not on by default.
 The run loop also leaves it off when the backend's evaluator is not the
 default one (tests with stand-in evaluators). It never changes a run's
 results: it reads the genes and evaluates on its own.
@@ -35,7 +38,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from neuroevo.sim.probes import PROBES, resolve_probe
+from neuroevo.sim.probes import PROBE_SEED, PROBES, resolve_probe
 from neuroevo.analysis.recruitment import recruitment_metrics, unit_sizes
 
 __all__ = ["GenerationRecruitment", "mode_from_env", "ENV_VAR", "traced_episodes", "recruitment_of_best",
@@ -108,27 +111,28 @@ def aggregate_episodes(per_episode: Sequence[Mapping]) -> dict:
 
 
 def mode_from_env() -> str:
-    """``"probe"`` (task and probe), ``"task"`` or ``"off"`` from :data:`ENV_VAR`."""
+    """``"probe"`` (the default), ``"both"``, ``"task"`` or ``"off"`` from :data:`ENV_VAR`
+    (``1`` = ``probe``; ``0``, ``off``, ``no``, ``false``, ``none`` = ``off``)."""
     v = os.environ.get(ENV_VAR, "1").strip().lower()
     if v in ("0", "off", "no", "false", "none"):
         return "off"
-    if v == "task":
-        return "task"
+    if v in ("task", "both"):
+        return v
     return "probe"
 
 
 def traced_episodes(genes: np.ndarray, encoding, task, plant_params, seed: int, generation: int,
-                    index: int) -> list[dict]:
+                    index: int, episodes=None) -> list[dict]:
     """Normalised episode traces (``episode_trace``) of one genome ``(n_genes,)`` on
     ``task``'s episodes of ``generation`` as global individual ``index``: one
-    recorded kernel call (the same arithmetic as ``neuroevo.evaluate``)."""
+    recorded kernel call (the same arithmetic as ``neuroevo.evaluate``).
+    ``episodes``: those episodes if already made (``task.make_episodes``)."""
     from neuroevo.sim.closed_loop import run_closed_loop
     from neuroevo.sim.episode_trace import episode_trace
     from neuroevo.sim.evaluate import _noise, task_plant, trace_dict
 
     params = task_plant(task, plant_params)
-    kw = {"plant": params} if hasattr(task, "needs_plant") else {}
-    ep = task.make_episodes(seed, generation, float(params.dt_s), **kw)
+    ep = episodes if episodes is not None else _make_episodes(task, params, seed, generation)
     pa = params.kernel_arrays()
     net = encoding.decode(np.asarray(genes, dtype=np.float64)[None, :])
     noise = _noise(seed, generation, [int(index)], ep.n_episodes, ep.n_steps, net.n_in,
@@ -137,6 +141,11 @@ def traced_episodes(genes: np.ndarray, encoding, task, plant_params, seed: int, 
                                      ep.ext_torque, ep.settle_steps, noise, record=True)
     td = trace_dict(tr, pa.pmu.shape[1], net.n_sens, net.n_in, ep.dt, int(index))
     return [episode_trace(td, e, params=params, dt_s=ep.dt) for e in range(ep.n_episodes)]
+
+
+def _make_episodes(task, params, seed: int, generation: int):
+    kw = {"plant": params} if hasattr(task, "needs_plant") else {}
+    return task.make_episodes(seed, generation, float(params.dt_s), **kw)
 
 
 def _summary(agg: dict) -> dict:
@@ -161,11 +170,15 @@ class GenerationRecruitment:
         self.c0, self.fmax = unit_sizes(task_plant(self.task, self.plant_params))
         self.hold = (float(self.task.settle_s), float(self.task.duration_s))
         self._cache: dict = {}
+        self._episode_cache: dict = {}
         self.probe = None
-        if self.mode == "probe" and PROBES["ramp"]["task"]["name"] in TASKS:
+        if self.mode in ("probe", "both") and PROBES["ramp"]["task"]["name"] in TASKS:
             self.probe = resolve_probe("ramp")
             self.probe_c0, self.probe_fmax = unit_sizes(task_plant(self.probe["task"],
                                                                    self.plant_params))
+
+        #: the run's own task is measured too ("task", "both"; or no probe in this version)
+        self.with_task = self.mode in ("task", "both") or self.probe is None
 
     @property
     def enabled(self) -> bool:
@@ -178,16 +191,31 @@ class GenerationRecruitment:
         return (sha, int(generation) if t.resample_each_generation else 0,
                 (int(generation), int(index)) if t.encoder_noise_sigma > 0 else None)
 
+    def _episodes(self, which: str, task, seed: int, generation: int):
+        """The task's episodes, made once per generation key (making them can cost
+        as much as the traced run: a load task computes the limb's strength)."""
+        key = (which, int(generation) if task.resample_each_generation else 0)
+        ep = self._episode_cache.get(key)
+        if ep is None:
+            from neuroevo.sim.evaluate import task_plant
+            ep = _make_episodes(task, task_plant(task, self.plant_params), seed, generation)
+            if len(self._episode_cache) > 2:
+                self._episode_cache.clear()
+            self._episode_cache[key] = ep
+        return ep
+
     def _task_part(self, genes, generation, index) -> dict:
         trs = traced_episodes(genes, self.encoding, self.task, self.plant_params, self.seed,
-                              generation, index)
+                              generation, index,
+                              self._episodes("task", self.task, self.seed, generation))
         per = [recruitment_metrics(t, c0_nominal=self.c0, f_max_N=self.fmax,
                                    hold_window=self.hold) for t in trs]
         return _summary(aggregate_episodes(per))
 
     def _probe_part(self, genes) -> dict:
         pr = self.probe
-        ptr = traced_episodes(genes, self.encoding, pr["task"], self.plant_params, self.seed, 0, 0)
+        ptr = traced_episodes(genes, self.encoding, pr["task"], self.plant_params, PROBE_SEED, 0, 0,
+                              self._episodes("probe", pr["task"], PROBE_SEED, 0))
         w = pr["hold_window_s"], pr["threshold_window_s"]
         pper = [recruitment_metrics(t, c0_nominal=self.probe_c0, f_max_N=self.probe_fmax,
                                     hold_window=None if w[0] is None else tuple(w[0]),
@@ -206,11 +234,13 @@ class GenerationRecruitment:
         genes = np.asarray(genes, dtype=np.float64)
         sha = genes_sha256(genes)
         reused = True
-        tk = self._task_key(sha, generation, index)
-        task_part = self._cache.get(("task", tk))
-        if task_part is None:
-            reused = False
-            task_part = self._remember(("task", tk), self._task_part(genes, generation, index))
+        task_part = None
+        if self.with_task:
+            tk = self._task_key(sha, generation, index)
+            task_part = self._cache.get(("task", tk))
+            if task_part is None:
+                reused = False
+                task_part = self._remember(("task", tk), self._task_part(genes, generation, index))
         probe_part = None
         if self.probe is not None:
             probe_part = self._cache.get(("probe", sha))
@@ -243,11 +273,11 @@ def recruitment_of_best(spec, genes: np.ndarray, generation: int, index: int) ->
         return None
     key = f"{spec.digest()}:{mode}"
     rec = _RECRUITERS.get(key, False)
-    if rec is False:
-        rec = _RECRUITERS[key] = GenerationRecruitment(spec, mode)
     if rec is None:
         return None
     try:
+        if rec is False:
+            rec = _RECRUITERS[key] = GenerationRecruitment(spec, mode)
         return rec(genes, generation, index)
     except Exception as exc:  # noqa: BLE001 - an optional measurement must not stop a run
         print(f"warning: recruitment metrics of generation {generation} failed "

@@ -26,11 +26,11 @@ Contents
   is registered with its first message), one per generation when the run computes
   it (``neuroevo.runs.recruitment_log``; absent in older logs and with
   ``NEUROEVO_RECRUITMENT_LOG=0``): the recruitment metrics of that generation's
-  best individual on the run's task and on the ramp probe::
+  best individual on the ramp probe (by default) and/or the run's task::
 
       {"generation": int, "index": int, "genes_sha256": str, "elapsed_s": float,
-       "task": {"muscle1": {...}, "muscle2": {...}}, "probe": null or
-       {"name": str, "muscle1": {...}, "muscle2": {...}}}
+       "task": null or {"muscle1": {...}, "muscle2": {...}},
+       "probe": null or {"name": str, "muscle1": {...}, "muscle2": {...}}}
 
   per muscle ``rho``, ``rho_null_975``, ``concordance``, ``switches_per_s``,
   ``force_cv`` (number or null), ``pulse_share``, ``min_c0_ratio`` ({S, FR, FF}),
@@ -164,7 +164,7 @@ RECRUITMENT_SCHEMA: dict = {
         "index": {"type": "integer", "minimum": 0},
         "genes_sha256": {"type": "string", "pattern": "^[0-9a-f]{64}$"},
         "elapsed_s": {**_NUM, "description": "wall time of the measurement [s]"},
-        "task": _MUSCLES,
+        "task": {"anyOf": [{"type": "null"}, _MUSCLES]},
         "probe": {"anyOf": [{"type": "null"},
                             {**_MUSCLES, "properties": {**_MUSCLES["properties"],
                                                         "name": {"type": "string"}}}]},

@@ -14,7 +14,11 @@ from typing import Any, Mapping
 
 from core.errors import UserError
 
-__all__ = ["PROBES", "resolve_probe"]
+__all__ = ["PROBES", "PROBE_SEED", "resolve_probe"]
+
+#: seed, generation and individual index every probe is evaluated with (its
+#: episodes are then the same for every run, whatever the run's seed)
+PROBE_SEED = 0
 
 #: The fixed probes, by name: a task (the experiment's ``task:`` mapping, all
 #: keys given so that a change of a task default does not move the probe) and

@@ -88,7 +88,7 @@ def test_a_run_logs_every_generations_best(tmp_path, monkeypatch):
     from neuroevo.runs.recruitment_log import ENV_VAR
     from neuroevo.config import load_experiment
     from neuroevo.runs.run import start_run
-    monkeypatch.delenv(ENV_VAR, raising=False)
+    monkeypatch.setenv(ENV_VAR, "both")
     exp = tmp_path / "tiny.yaml"
     exp.write_text(TINY)
     start_run(load_experiment(exp), tmp_path / "run", progress=False)
@@ -109,6 +109,12 @@ def test_a_run_logs_every_generations_best(tmp_path, monkeypatch):
         for m in ("muscle1", "muscle2"):
             for k in ("rho", "concordance", "switches_per_s", "pulse_share", "min_c0_ratio"):
                 assert gens[-1]["recruitment"][part][m][k] == a[part][m][k], (part, m, k)
+    # the default: the probe only, the same figures
+    monkeypatch.delenv(ENV_VAR, raising=False)
+    start_run(load_experiment(exp), tmp_path / "default", progress=False)
+    dflt = read_generations(tmp_path / "default")
+    assert all(g["recruitment"]["task"] is None for g in dflt)
+    assert [g["recruitment"]["probe"] for g in dflt] == [g["recruitment"]["probe"] for g in gens]
     # switched off: no records
     monkeypatch.setenv(ENV_VAR, "0")
     start_run(load_experiment(exp), tmp_path / "off", progress=False)
