@@ -4,7 +4,8 @@ The episodes are chosen so that every metric is exercised: limbs driven into bot
 ends of the range (the hard limit acts, each of the two nociceptors fires), pressed
 into the obstacle, and withdrawing from it after contact.  Each metric is computed
 here from its definition (``neuroevo.sim.closed_loop`` docstring, seed (41)) over
-the recorded per-step columns, never from the kernel's accumulators.
+the recorded per-step columns, never from the kernel's accumulators; for both kernels
+(the per-pair reference and the lockstep kernel runs use by default).
 """
 import math
 
@@ -15,7 +16,16 @@ from neuroevo.sim.closed_loop import METRIC_NAMES, OVERSHOOT_JUMP_RAD, trace_col
 from neuroevo.sim.tasks import HoldTask, WithdrawTask
 from plant import PlantParams
 from plant.layout import S_CUT, S_NOC_0, S_NOC_PI
-from test_closed_loop import run, wired
+from test_closed_loop import wired
+
+KERNELS = ("pair", "lockstep")      # the per-pair reference and the default lockstep kernel
+
+
+def run(net, params, ep, kernel, **kw):
+    from neuroevo.sim.evaluate import kernel_function
+    pa = params.kernel_arrays()
+    return kernel_function(kernel)(net, pa.pj, pa.pmu, pa.pm, ep.theta0, ep.omega0, ep.target,
+                                   ep.ext_torque, ep.settle_steps, **kw)
 
 
 def _overshoot(theta, target, theta0):
@@ -86,11 +96,11 @@ def _cases():
     return [("obstacle", pw, ep_w, net_w), ("range", p0, ep_0, net_0)]
 
 
-@pytest.fixture(scope="module")
-def recomputed():
+@pytest.fixture(scope="module", params=KERNELS)
+def recomputed(request):
     rows = []
     for label, p, ep, net in _cases():
-        sc, _spk, div, tr = run(net, p, ep, record=True)
+        sc, _spk, div, tr = run(net, p, ep, request.param, record=True)
         assert not div.any(), label
         cols = trace_columns(p.n_mu, net.n_in)
         n_ep = ep.n_episodes
