@@ -68,6 +68,9 @@ def cmd_resume(args) -> int:
 
 def cmd_report(args) -> int:
     from neuroevo.study.report import write_report
+    from neuroevo.study.run import load_resolved, run_side_jobs
+    rs, _ = load_resolved(args.dir)
+    run_side_jobs(args.dir, rs)          # baselines, random sample: each once, if missing
     rep = write_report(args.dir, plots=not args.no_plots)
     if args.json:
         print(json.dumps(rep, sort_keys=False))

@@ -53,14 +53,14 @@ from typing import Any, Optional
 
 from neuroevo.study import stats as st
 
-__all__ = ["build_report", "write_report", "analyse_baselines", "collect_runs", "EXTRA_METRICS",
-           "format_markdown"]
+__all__ = ["build_report", "write_report", "collect_runs", "EXTRA_METRICS", "format_markdown"]
 
 MUSCLES = ("muscle1", "muscle2")
 TYPES = ("S", "FR", "FF")
 #: per-muscle recruitment figures reported beside rho and concordance: (name, key, type or None)
 EXTRA_METRICS = (
     [(f"pulse_share_{t}", "pulse_share", t) for t in TYPES]
+    + [(f"rate_Hz_{t}", "rate_Hz", t) for t in TYPES]
     + [(f"min_c0_ratio_{t}", "min_c0_ratio", t) for t in TYPES]
     + [("force_cv", "force_cv", None), ("switches_per_s", "switches_per_s", None),
        ("substitutions_per_s", "substitutions_per_s", None)])
@@ -101,7 +101,8 @@ def collect_runs(out) -> tuple[Any, str, list[dict], list[str]]:
             ana = rec.get("analysis") or {}
             rows.append({"condition": c, "seed": int(s), "generation": rec["generation"],
                          "cost": rec["best_fitness"], "terms": rec.get("best_terms", {}),
-                         "final": ana.get("final"), "gen0": ana.get("gen0")})
+                         "final": ana.get("final"), "gen0": ana.get("gen0"),
+                         "series": ana.get("series")})
     return rs, h, rows, missing
 
 
@@ -122,39 +123,55 @@ def build_report(out) -> dict:
     res: dict = {"study": rs.study.name, "study_hash": h, "probe": rs.study.probe,
                  "reference": ref, "seeds": list(rs.study.seeds), "complete": not missing,
                  "missing": missing, "conditions": {}}
-    # the samples: (condition, muscle or None, metric) -> list over seeds
+    # the samples: (condition, part, muscle or None, metric) -> list over seeds; part
+    # "probe": the final best on the probe, "task": on the run's own task episodes
     samples: dict = {}
     for c in conds:
         rr = by[c]
-        samples[(c, None, "cost")] = [r["cost"] for r in rr]
-        for m in MUSCLES:
-            samples[(c, m, "rho")] = [_get(r["final"], m, "rho") for r in rr]
-            samples[(c, m, "concordance")] = [_get(r["final"], m, "concordance") for r in rr]
-            for name, key, sub in EXTRA_METRICS:
-                samples[(c, m, name)] = [_get(r["final"], m, key, sub) for r in rr]
-    # Mann-Whitney vs the reference, Holm per (muscle, metric) family
+        samples[(c, None, None, "cost")] = [r["cost"] for r in rr]
+        samples[(c, None, None, "probe_cost")] = [(r["final"] or {}).get("probe_cost") for r in rr]
+        samples[(c, None, None, "error")] = [(r["terms"] or {}).get("error") for r in rr]
+        for part in ("probe", "task"):
+            for m in MUSCLES:
+                src = [_part(r["final"], part) for r in rr]
+                samples[(c, part, m, "rho")] = [_get(f, m, "rho") for f in src]
+                samples[(c, part, m, "concordance")] = [_get(f, m, "concordance") for f in src]
+                for name, key, sub in EXTRA_METRICS:
+                    samples[(c, part, m, name)] = [_get(f, m, key, sub) for f in src]
+    # Mann-Whitney vs the reference, Holm per (part, muscle, metric) family
     pref: dict = {}
     others = [c for c in conds if c != ref]
-    metric_keys = {(m, k) for (_, m, k) in samples}
-    for (m, k) in metric_keys:
-        raw = [st.mannwhitney_p(samples[(c, m, k)], samples[(ref, m, k)]) for c in others]
+    metric_keys = {key[1:] for key in samples}
+    for mk in metric_keys:
+        raw = [st.mannwhitney_p(samples[(c, *mk)], samples[(ref, *mk)]) for c in others]
         for c, p in zip(others, st.holm(raw)):
-            pref[(c, m, k)] = p
+            pref[(c, *mk)] = p
+
+    def block(c, part, m, rr):
+        mm: dict = {}
+        mm["rho"] = {**_summ(samples[(c, part, m, "rho")], 0.0),
+                     "p_vs_reference": pref.get((c, part, m, "rho"))}
+        mm["concordance"] = {**_summ(samples[(c, part, m, "concordance")], 0.5),
+                             "p_vs_reference": pref.get((c, part, m, "concordance"))}
+        k = sum(1 for r in rr if _ordered(_part(r["final"], part), m))
+        mm["ordered_share"] = st.wilson(k, len(rr))
+        for name, _, _ in EXTRA_METRICS:
+            mm[name] = {**_summ(samples[(c, part, m, name)]),
+                        "p_vs_reference": pref.get((c, part, m, name))}
+        return mm
+
     for c in conds:
         rr = by[c]
         e: dict = {"n": len(rr)}
-        e["cost"] = {**_summ(samples[(c, None, "cost")]), "p_vs_reference": pref.get((c, None, "cost"))}
+        e["cost"] = {**_summ(samples[(c, None, None, "cost")]),
+                     "p_vs_reference": pref.get((c, None, None, "cost"))}
+        e["error"] = {**_summ(samples[(c, None, None, "error")]),
+                      "p_vs_reference": pref.get((c, None, None, "error"))}
+        e["probe_cost"] = {**_summ(samples[(c, None, None, "probe_cost")]),
+                           "p_vs_reference": pref.get((c, None, None, "probe_cost"))}
         for m in MUSCLES:
-            mm: dict = {}
-            mm["rho"] = {**_summ(samples[(c, m, "rho")], 0.0),
-                         "p_vs_reference": pref.get((c, m, "rho"))}
-            mm["concordance"] = {**_summ(samples[(c, m, "concordance")], 0.5),
-                                 "p_vs_reference": pref.get((c, m, "concordance"))}
-            k = sum(1 for r in rr if _ordered(r["final"], m))
-            mm["ordered_share"] = st.wilson(k, len(rr))
-            for name, _, _ in EXTRA_METRICS:
-                mm[name] = {**_summ(samples[(c, m, name)]), "p_vs_reference": pref.get((c, m, name))}
-            e[m] = mm
+            e[m] = block(c, "probe", m, rr)
+        e["task"] = {m: block(c, "task", m, rr) for m in MUSCLES}
         e["gen0"] = {}
         for m in MUSCLES:
             vals = [_get(r["gen0"], m, "rho") for r in rr]
@@ -178,8 +195,36 @@ def build_report(out) -> dict:
         checks["gen0_rho"][m] = {"median": s["median"], "ci95": s["ci95"], "n": s["n"],
                                  "wilcoxon_p": st.wilcoxon_p(vals, 0.0),
                                  "centred": (None if lo is None else bool(lo <= 0.0 <= hi))}
+    checks["random_rho"] = _random_check(pathlib.Path(out))
     res["checks"] = checks
     res["baselines"] = _baseline_rows(pathlib.Path(out), rs)
+    return res
+
+
+def _part(final: Optional[dict], part: str) -> Optional[dict]:
+    """The muscles of a trimmed analysis on the probe (its top level) or on the task."""
+    if not final:
+        return None
+    return final if part == "probe" else final.get("task")
+
+
+def _random_check(out: pathlib.Path) -> Optional[dict]:
+    """rho of the random-genome sample (``neuroevo.study.run.random_job``), per muscle."""
+    p = out / "analysis" / "random_sample.json"
+    if not p.is_file():
+        return None
+    rec = json.loads(p.read_text(encoding="utf-8"))
+    res: dict = {"k": rec["k"], "seed": rec["seed"]}
+    for m in MUSCLES:
+        vals = [_get(g, m, "rho") for g in rec["genomes"]]
+        s = st.median_ci(vals)
+        lo, hi = s["ci95"]
+        k = sum(1 for g in rec["genomes"] if _ordered(g, m))
+        res[m] = {"median": s["median"], "ci95": s["ci95"], "n_defined": s["n"],
+                  "wilcoxon_p": st.wilcoxon_p(vals, 0.0),
+                  "centred": (None if lo is None else bool(lo <= 0.0 <= hi)),
+                  "ordered_share": st.wilson(k, len(rec["genomes"])),
+                  "concordance": st.median_ci([_get(g, m, "concordance") for g in rec["genomes"]])}
     return res
 
 
@@ -205,52 +250,6 @@ def _baseline_rows(out: pathlib.Path, rs) -> dict:
     return rows
 
 
-def analyse_baselines(out, rs, analyze: Optional[Any] = None) -> None:
-    """Write each baseline's genome (``DIR/baselines/NAME.json``) and its metrics on the
-    probe (``DIR/analysis/baselines/NAME.json``), once; measured in the reference
-    condition's first run folder (its encoding, plant and task: ``cost`` is the
-    baseline's weighted cost on that task's episodes)."""
-    from neuroevo.study.run import _atomic_json, _trim, run_folder
-    out = pathlib.Path(out)
-    if not rs.baselines:
-        return
-    ref_dir = run_folder(out, rs.study.reference, rs.study.seeds[0])
-    if analyze is None:
-        try:
-            from neuroevo.analysis.analyze import analyze_run as analyze
-        except ImportError:  # HOOK: analyze has not landed
-            analyze = None
-    for name, b in rs.baselines.items():
-        target = out / "analysis" / "baselines" / f"{name}.json"
-        if target.is_file():
-            continue
-        gdir = out / "baselines"
-        gdir.mkdir(parents=True, exist_ok=True)
-        gfile = gdir / f"{name}.json"
-        rec: dict = {"name": name, "genome": str(gfile.relative_to(out)), "analysis": None,
-                     "cost": None}
-        if b["kind"] == "file":
-            gfile.write_bytes(pathlib.Path(b["ref"]).read_bytes())
-        else:
-            try:
-                from neuroevo.analysis.baselines import make_baseline
-            except ImportError:  # HOOK: baselines have not landed
-                _atomic_json(target, {**rec, "note": "neuroevo.analysis.baselines not available"})
-                continue
-            from genomes import io as gio
-            from neuroevo.config import resolve_encoding, resolve_plant
-            from neuroevo.runs.run import load_run_config
-            cfg = load_run_config(ref_dir)
-            genes = make_baseline(name, cfg)
-            gio.save_genome(gfile, resolve_encoding(cfg, resolve_plant(cfg)), genes,
-                            metadata={"baseline": name})
-        if analyze is not None:
-            a = _trim(analyze(ref_dir, genome_file=gfile, probe=rs.study.probe))
-            rec["analysis"] = a
-            rec["cost"] = a.get("task_cost") if a else None
-        _atomic_json(target, rec)
-
-
 # ---------------------------------------------------------------------------
 # files
 # ---------------------------------------------------------------------------
@@ -273,6 +272,42 @@ def _p(x) -> str:
     return "-" if x is None else (f"{x:.3g}")
 
 
+def _order_table(rep: dict, m: str, part: str) -> list[str]:
+    L = ["| condition | n | final best cost | U p | its error [rad] | U p | probe cost | rho | W p "
+         "| U p | concordance | W p | U p | ordered | gen-0 rho |",
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for c, e in rep["conditions"].items():
+        mm = e[m] if part == "probe" else e["task"][m]
+        r, k, o, g = mm["rho"], mm["concordance"], mm["ordered_share"], e["gen0"][m]["rho"]
+        L.append(f"| {c} | {e['n']} | {_mci(e['cost'], 4)} | {_p(e['cost']['p_vs_reference'])} "
+                 f"| {_mci(e['error'], 4)} | {_p(e['error']['p_vs_reference'])} "
+                 f"| {_mci(e['probe_cost'], 3)} "
+                 f"| {_mci(r)} | {_p(r['wilcoxon_p'])} | {_p(r['p_vs_reference'])} "
+                 f"| {_mci(k)} | {_p(k['wilcoxon_p'])} | {_p(k['p_vs_reference'])} "
+                 f"| {o['k']}/{o['n']} [{_fmt(o['ci95'][0], 2)}, {_fmt(o['ci95'][1], 2)}] "
+                 f"| {_mci(g)} |")
+    return L
+
+
+def _type_table(rep: dict, m: str, part: str) -> list[str]:
+    names = ("pulse_share_S", "pulse_share_FR", "pulse_share_FF", "rate_Hz_S", "rate_Hz_FR",
+             "rate_Hz_FF", "min_c0_ratio_S", "min_c0_ratio_FR", "min_c0_ratio_FF", "force_cv",
+             "switches_per_s", "substitutions_per_s")
+    L = ["| condition | pulse share S | FR | FF | rate [Hz] S | FR | FF | min C0 ratio S | FR "
+         "| FF | force CV | switches/s | substitutions/s |",
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for c, e in rep["conditions"].items():
+        mm = e[m] if part == "probe" else e["task"][m]
+        L.append("| " + " | ".join([c] + [_mci(mm[n], 2) + _star(mm[n]) for n in names]) + " |")
+    return L
+
+
+def _star(e: dict) -> str:
+    """`` *`` when the Holm-corrected Mann-Whitney p against the reference is < 0.05."""
+    p = e.get("p_vs_reference")
+    return " *" if p is not None and p < 0.05 else ""
+
+
 def format_markdown(rep: dict) -> str:
     """``study.md``: the tables of a report dict."""
     L = [f"# Study {rep['study']}", "",
@@ -280,36 +315,23 @@ def format_markdown(rep: dict) -> str:
          f"{rep['seeds']}; study hash `{rep['study_hash'][:12]}`."
          + ("" if rep["complete"] else f" **Incomplete**: missing {', '.join(rep['missing'])}."),
          "",
-         "Medians over seeds with 95 % bootstrap CIs; W p: one-sample Wilcoxon (rho against 0, "
-         "concordance against 0.5); U p: Mann-Whitney U against the reference, Holm-corrected; "
-         "ordered: share of seeds with rho above its permutation null's 97.5th percentile, "
-         "Wilson 95 % interval.", ""]
+         "Medians over seeds with 95 % bootstrap CIs. Final best cost: the run's weighted cost "
+         "on its own task (each condition's own weights); probe cost: the same genome's cost "
+         "on the probe (the condition's weights). W p: one-sample Wilcoxon (rho against 0, "
+         "concordance against 0.5); U p: Mann-Whitney U against the reference, Holm-corrected "
+         "(* in the type tables: U p < 0.05); ordered: seeds with rho above its permutation "
+         "null's 97.5th percentile, Wilson 95 % interval.", ""]
     for m in MUSCLES:
-        L += [f"## {m}", "",
-              "| condition | n | final best cost | U p | rho | W p | U p | concordance | W p | U p "
-              "| ordered | gen-0 rho |",
-              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
-        for c, e in rep["conditions"].items():
-            r, k, o, g = e[m]["rho"], e[m]["concordance"], e[m]["ordered_share"], e["gen0"][m]["rho"]
-            L.append(f"| {c} | {e['n']} | {_mci(e['cost'], 4)} | {_p(e['cost']['p_vs_reference'])} "
-                     f"| {_mci(r)} | {_p(r['wilcoxon_p'])} | {_p(r['p_vs_reference'])} "
-                     f"| {_mci(k)} | {_p(k['wilcoxon_p'])} | {_p(k['p_vs_reference'])} "
-                     f"| {o['k']}/{o['n']} [{_fmt(o['ci95'][0], 2)}, {_fmt(o['ci95'][1], 2)}] "
-                     f"| {_mci(g)} |")
-        L.append("")
-        L += [f"### {m}: fibre-type shares, desensitization, steadiness (medians [95 % CI])", "",
-              "| condition | pulse share S | FR | FF | min C0 ratio S | FR | FF | force CV "
-              "| switches/s |", "|---|---|---|---|---|---|---|---|---|"]
-        for c, e in rep["conditions"].items():
-            mm = e[m]
-            L.append("| " + " | ".join([c] + [_mci(mm[n], 2) for n in (
-                "pulse_share_S", "pulse_share_FR", "pulse_share_FF", "min_c0_ratio_S",
-                "min_c0_ratio_FR", "min_c0_ratio_FF", "force_cv", "switches_per_s")]) + " |")
-        L.append("")
+        L += [f"## {m}: order on the probe", ""] + _order_table(rep, m, "probe") + [""]
+        L += [f"### {m}: fibre types, desensitization, steadiness, rotation on the probe", ""]
+        L += _type_table(rep, m, "probe") + [""]
+    for m in MUSCLES:
+        L += [f"## {m}: on each run's own task episodes", ""]
+        L += _order_table(rep, m, "task") + [""] + _type_table(rep, m, "task") + [""]
     if rep.get("baselines"):
         L += ["## Baselines (same probe)", "",
-              "| baseline | cost | m1 rho | m1 rho null 97.5 % | m1 concordance | m2 rho "
-              "| m2 concordance |", "|---|---|---|---|---|---|---|"]
+              "| baseline | cost on the reference task | m1 rho | m1 rho null 97.5 % "
+              "| m1 concordance | m2 rho | m2 concordance |", "|---|---|---|---|---|---|---|"]
         for n, b in rep["baselines"].items():
             if b is None:
                 L.append(f"| {n} | (not analysed) | | | | | |")
@@ -318,57 +340,75 @@ def format_markdown(rep: dict) -> str:
                      f"| {_fmt(b['muscle1']['rho_null_975'])} | {_fmt(b['muscle1']['concordance'])} "
                      f"| {_fmt(b['muscle2']['rho'])} | {_fmt(b['muscle2']['concordance'])} |")
         L.append("")
-    L += ["## Check: generation 0's rho centres on 0 (all runs pooled)", ""]
+    L += ["## Check: generation 0's rho centres on 0", ""]
     for m, g in rep["checks"]["gen0_rho"].items():
-        L.append(f"- {m}: median {_fmt(g['median'])} [{_fmt(g['ci95'][0])}, {_fmt(g['ci95'][1])}] "
-                 f"over {g['n']} distinct generation-0 bests, Wilcoxon p {_p(g['wilcoxon_p'])}; CI contains 0: "
+        L.append(f"- {m}, generation 0's bests: median {_fmt(g['median'])} [{_fmt(g['ci95'][0])}, "
+                 f"{_fmt(g['ci95'][1])}] over {g['n']} distinct genomes, Wilcoxon p "
+                 f"{_p(g['wilcoxon_p'])}; CI contains 0: "
                  f"{_fmt(g['centred']) if g['centred'] is not None else '-'}")
+    rc = rep["checks"].get("random_rho")
+    if rc:
+        for m in MUSCLES:
+            g = rc[m]
+            o = g["ordered_share"]
+            L.append(f"- {m}, {rc['k']} random genomes (unselected, seed {rc['seed']}): median rho "
+                     f"{_fmt(g['median'])} [{_fmt(g['ci95'][0])}, {_fmt(g['ci95'][1])}] over "
+                     f"{g['n_defined']} with rho defined, Wilcoxon p {_p(g['wilcoxon_p'])}; "
+                     f"CI contains 0: {_fmt(g['centred']) if g['centred'] is not None else '-'}; "
+                     f"above the null's 97.5 %: {o['k']}/{o['n']}")
     L.append("")
     return "\n".join(L)
 
 
 def _csv_text(rows: list[dict]) -> str:
-    cols = ["condition", "seed", "generation", "cost"]
+    """One row per run: cost and terms, then per part (probe, task) and muscle the figures."""
+    cols = ["condition", "seed", "generation", "cost", "probe_cost"]
     terms = sorted({t for r in rows for t in (r["terms"] or {})})
     cols += [f"term_{t}" for t in terms]
     per = ["rho", "rho_null_975", "concordance", "ordered"] + [n for n, _, _ in EXTRA_METRICS]
-    for m in MUSCLES:
-        cols += [f"{m}_{p}" for p in per]
+    for part in ("probe", "task"):
+        for m in MUSCLES:
+            cols += [f"{part}_{m}_{p}" for p in per]
     cols += [f"gen0_{m}_rho" for m in MUSCLES]
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(cols)
+
+    def num(v):
+        return "" if v is None else repr(float(v))
+
     for r in rows:
-        row = [r["condition"], r["seed"], r["generation"], repr(float(r["cost"]))]
-        row += [repr(float(r["terms"][t])) if t in (r["terms"] or {}) else "" for t in terms]
-        for m in MUSCLES:
-            f = r["final"]
-            vals = [_get(f, m, "rho"), _get(f, m, "rho_null_975"), _get(f, m, "concordance")]
-            row += ["" if v is None else repr(v) for v in vals]
-            row.append(int(_ordered(f, m)) if f else "")
-            for _, key, sub in EXTRA_METRICS:
-                v = _get(f, m, key, sub)
-                row.append("" if v is None else repr(v))
-        for m in MUSCLES:
-            v = _get(r["gen0"], m, "rho")
-            row.append("" if v is None else repr(v))
+        row = [r["condition"], r["seed"], r["generation"], num(r["cost"]),
+               num((r["final"] or {}).get("probe_cost"))]
+        row += [num(r["terms"][t]) if t in (r["terms"] or {}) else "" for t in terms]
+        for part in ("probe", "task"):
+            f = _part(r["final"], part)
+            for m in MUSCLES:
+                row += [num(_get(f, m, k)) for k in ("rho", "rho_null_975", "concordance")]
+                row.append(int(_ordered(f, m)) if f else "")
+                row += [num(_get(f, m, key, sub)) for _, key, sub in EXTRA_METRICS]
+        row += [num(_get(r["gen0"], m, "rho")) for m in MUSCLES]
         w.writerow(row)
     return buf.getvalue()
 
 
-def _rho_series(run_dir: pathlib.Path, muscle: str) -> Optional[list]:
-    """``[(generation, rho)]`` of each generation's best from the run log, where it has them."""
+def _rho_series(run_dir: pathlib.Path, muscle: str, probe: Optional[str]) -> Optional[list]:
+    """``[(generation, rho)]`` of each generation's best, from the run log's per-generation
+    recruitment records (on the probe, or on the run's task without one); None if the
+    log has none."""
     try:
         from neuroevo.runs import runlog
         gens = runlog.read_generations(run_dir)
-    except Exception:  # noqa: BLE001 - no log, or one without recruitment records
+    except Exception:  # noqa: BLE001 - no log, or an unreadable one
         return None
     out = []
     for g in gens:
-        rec = g.get("recruitment") or (g.get("best") or {}).get("recruitment")
-        v = _get(rec, muscle, "rho") if isinstance(rec, dict) else None
-        if rec is not None:
-            out.append((int(g["generation"]), v))
+        rec = g.get("recruitment")
+        if not isinstance(rec, dict):
+            continue
+        part = rec.get("probe") if probe is not None else rec.get("task")
+        out.append((int(g["generation"]), _get(part if isinstance(part, dict) else None,
+                                               muscle, "rho")))
     return out or None
 
 
@@ -427,8 +467,17 @@ def _plots(out: pathlib.Path, rep: dict, rows: list[dict], rs) -> list[str]:
     any_series = False
     for ax, m in zip(axes, MUSCLES):
         for i, c in enumerate(conds):
-            series = [s for s in (_rho_series(run_folder(out, c, seed), m) for seed in rs.study.seeds)
-                      if s]
+            series = []
+            for r in rows:
+                if r["condition"] != c:
+                    continue
+                sr = r.get("series")
+                if sr:
+                    series.append(list(zip(sr["generation"], sr[m])))
+                else:                      # older analysis files: from the run log
+                    s = _rho_series(run_folder(out, c, r["seed"]), m, rs.study.probe)
+                    if s:
+                        series.append(s)
             if not series:
                 continue
             any_series = True

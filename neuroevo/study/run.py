@@ -140,17 +140,250 @@ def _jsonable(x):
     return str(x)
 
 
-def default_analyzer(run_dir, probe: Optional[str]) -> Optional[dict]:
-    """``{"final": ..., "gen0": ...}``: ``neuroevo.analysis.analyze.analyze_run`` of the run's
-    best genome and of generation 0's best on ``probe`` (None: on the run's own task
-    episodes), trimmed (:func:`_trim`); None while that module is absent."""
+def _series(records: list, probe: Optional[str]) -> Optional[dict]:
+    """rho of each generation's best from the run log's recruitment records (on the probe,
+    or on the task without one): ``{"generation": [...], "muscle1": [...], "muscle2": [...]}``."""
+    gens, rho = [], {"muscle1": [], "muscle2": []}
+    for r in records:
+        rec = r.get("recruitment")
+        if not isinstance(rec, dict):
+            continue
+        part = rec.get("probe") if probe is not None else rec.get("task")
+        gens.append(int(r["generation"]))
+        for m in rho:
+            v = (part or {}).get(m, {}).get("rho") if isinstance(part, dict) else None
+            rho[m].append(v if isinstance(v, (int, float)) else None)
+    return {"generation": gens, **rho} if gens else None
+
+
+def _log_records(run_dir: pathlib.Path) -> tuple[Optional[dict], list]:
+    """``(generation 0's /generation/best message, [/generation/recruitment messages])``
+    of a finished run's log, decoding only those (the full reader parses every
+    generation's genes: 5x slower); falls back to ``runlog.read_generations``."""
+    from neuroevo.runs import runlog
+    from neuroevo.runs.mcap_json import restore_nonfinite
+    path = runlog.runlog_path(run_dir)
+    if not path.is_file():
+        return None, []
     try:
-        from neuroevo.analysis.analyze import analyze_run
+        from mcap.reader import make_reader
+        best0, recs = None, []
+        with open(path, "rb") as fh:
+            for _s, ch, msg in make_reader(fh).iter_messages(
+                    topics=[runlog.TOPIC_BEST, "/generation/recruitment"]):
+                if ch.topic == runlog.TOPIC_BEST:
+                    if best0 is None:
+                        best0 = restore_nonfinite(json.loads(msg.data))
+                else:
+                    recs.append(restore_nonfinite(json.loads(msg.data)))
+        if best0 is not None and int(best0.get("generation", -1)) != 0:
+            raise ValueError("first best is not generation 0")
+        recs.sort(key=lambda r: int(r["generation"]))
+        return best0, recs
+    except Exception:  # noqa: BLE001 - an unfinished or unusual log: the full reader
+        gens = runlog.read_generations(run_dir)
+        best0 = next((dict(g["best"], generation=0) for g in gens if g["generation"] == 0), None)
+        return best0, [dict(g["recruitment"], generation=g["generation"]) for g in gens
+                       if isinstance(g.get("recruitment"), dict)]
+
+
+def _from_record(rec: dict, probe: Optional[str]) -> Optional[dict]:
+    """A run-log recruitment record in the trimmed form of :func:`_trim` (the summary keys
+    only), or None when it lacks the probe the study measures on."""
+    part = rec.get("probe") if probe is not None else rec.get("task")
+    if not isinstance(part, dict) or (probe is not None and part.get("name") != probe):
+        return None
+    out = {m: part[m] for m in ("muscle1", "muscle2") if isinstance(part.get(m), dict)}
+    out["task"] = {m: rec["task"][m] for m in ("muscle1", "muscle2")} \
+        if isinstance(rec.get("task"), dict) else {}
+    out.update(probe_cost=None, task_cost=None, task_terms=None,
+               genome={"source": "run log", "generation": int(rec["generation"]),
+                       "index": int(rec.get("index", 0)), "genes_sha256": rec.get("genes_sha256")})
+    return out
+
+
+def _series(records: list, probe: Optional[str]) -> Optional[dict]:
+    """rho of each generation's best from the run log's recruitment records (on the probe,
+    or on the task without one): ``{"generation": [...], "muscle1": [...], "muscle2": [...]}``."""
+    gens, rho = [], {"muscle1": [], "muscle2": []}
+    for rec in records:
+        part = rec.get("probe") if probe is not None else rec.get("task")
+        gens.append(int(rec["generation"]))
+        for m in rho:
+            v = part.get(m, {}).get("rho") if isinstance(part, dict) else None
+            rho[m].append(v if isinstance(v, (int, float)) else None)
+    return {"generation": gens, **rho} if gens else None
+
+
+def default_analyzer(run_dir, probe: Optional[str]) -> Optional[dict]:
+    """``{"final", "gen0", "series"}`` of a finished run folder.
+
+    ``final``: ``neuroevo.analysis.analyze.analyze_genome`` of the run's best genome
+    (the newest checkpoint's hall-of-fame best, on the task episodes of the generation
+    that first logged it, with its index: what ``analyze_run(run_dir)`` measures) on
+    ``probe`` (None: on the run's own task episodes only), trimmed (:func:`_trim`).
+    ``gen0``: generation 0's best, from the run log's recruitment record of generation
+    0 (the same metrics, computed during the run: ``neuroevo.analysis.genlog``), or
+    analysed here when the log has none.  ``series``: rho of every generation's best
+    (:func:`_series`).  None while analyze is absent."""
+    try:
+        from neuroevo.analysis.analyze import analyze_genome
     except ImportError:  # HOOK: analyze has not landed: costs only, no recruitment figures
         return None
-    final = analyze_run(run_dir, probe=probe)
-    gen0 = analyze_run(run_dir, generation=0, probe=probe)
-    return {"final": _trim(final), "gen0": _trim(gen0)}
+    import numpy as np
+    from neuroevo.runs import checkpoint as ck
+    from neuroevo.runs import runlog
+    from neuroevo.runs.run import load_run_config
+    run_dir = pathlib.Path(run_dir)
+    cfg = load_run_config(run_dir)
+    meta, arrays, _ = ck.load_latest(run_dir)
+    best = np.asarray(arrays["hof_genes"][0], dtype=np.float64)
+    sha = runlog.genes_sha256(best)
+    best0, records = _log_records(run_dir)
+    gen, index = int(meta["generation"]), 0
+    for r in records:                       # where the run log first logged the best
+        if r.get("genes_sha256") == sha:
+            gen, index = int(r["generation"]), int(r.get("index", 0))
+            break
+    final = _trim(analyze_genome(cfg, best, probe=probe, generation=gen, index=index,
+                                 source={"source": "checkpoint"}))
+    rec0 = next((r for r in records if int(r["generation"]) == 0), None)
+    gen0 = _from_record(rec0, probe) if rec0 is not None else None
+    if gen0 is None and best0 is not None and "genes" in best0:
+        gen0 = _trim(analyze_genome(cfg, np.asarray(best0["genes"], dtype=np.float64),
+                                    probe=probe, generation=0, index=int(best0.get("index", 0)),
+                                    source={"source": "generation"}))
+    return {"final": final, "gen0": gen0, "series": _series(records, probe)}
+
+
+# ---------------------------------------------------------------------------
+# baselines and the random-genome sample (small jobs beside the runs)
+# ---------------------------------------------------------------------------
+#: random genomes measured on the probe for the generation-0 check, and their seed
+RANDOM_SAMPLE = 40
+RANDOM_SEED = 20261215
+
+
+def baseline_job(run_dict: dict, name: str, genes: Optional[list], probe: Optional[str]) -> dict:
+    """``{"genes", "analysis"}`` of baseline ``name`` (``neuroevo.analysis.baselines``; or
+    the given ``genes`` of a genome file) in the experiment ``run_dict``, on ``probe``."""
+    import numpy as np
+    from neuroevo.analysis.analyze import analyze_genome
+    from neuroevo.config import validate_dict
+    cfg = validate_dict(dict(run_dict, backend={"name": "local", "threads": _worker_threads()}),
+                        f"baseline {name}")
+    if genes is None:
+        from neuroevo.analysis.baselines import make_baseline
+        g = np.asarray(make_baseline(name, cfg), dtype=np.float64)
+    else:
+        g = np.asarray(genes, dtype=np.float64)
+    with _RUN_LOCK:
+        a = analyze_genome(cfg, g, probe=probe, source={"source": "baseline", "name": name})
+    return {"genes": g.tolist(), "analysis": _trim(a)}
+
+
+def random_job(run_dict: dict, probe: Optional[str], k: int = RANDOM_SAMPLE,
+               seed: int = RANDOM_SEED) -> dict:
+    """``k`` genomes drawn as generation 0 draws them (``encoding.random_genomes``, uniform
+    within the gene bounds; numpy Generator seeded with ``seed``), unselected, measured
+    on ``probe`` (None: the experiment's own task, generation 0's episodes): their rho
+    is the encoding's own and should centre on 0.
+
+    One traced evaluation of all ``k`` (``neuroevo.evaluate(..., trace_individuals=all)``),
+    then ``recruitment_metrics`` per genome with the probe's windows, episodes
+    aggregated by ``aggregate_episodes``: what ``analyze_genome`` computes for each."""
+    import numpy as np
+    import neuroevo
+    from neuroevo.analysis.analyze import aggregate_episodes, resolve_probe
+    from neuroevo.analysis.recruitment import recruitment_metrics, unit_sizes
+    from neuroevo.config import resolve_encoding, resolve_plant, validate_dict
+    from neuroevo.sim.episode_trace import episode_trace
+    from neuroevo.sim.evaluate import task_plant
+    threads = _worker_threads()
+    cfg = validate_dict(dict(run_dict, backend={"name": "local", "threads": threads}),
+                        "random sample")
+    plant_params = resolve_plant(cfg)
+    enc = resolve_encoding(cfg, plant_params)
+    genes = enc.random_genomes(np.random.default_rng(int(seed)), int(k))
+    pr = resolve_probe(probe) if probe is not None else None
+    if pr is not None:
+        task = pr["task"]
+        win = [None if w is None else (float(w[0]), float(w[1]))
+               for w in (pr["hold_window_s"], pr["threshold_window_s"])]
+    else:
+        task = cfg.task
+        win = [(float(task.settle_s), float(task.duration_s)), None]
+    with _RUN_LOCK:
+        m = neuroevo.evaluate(genes, enc, task, plant_params, cfg.seed, 0,
+                              trace_individuals=list(range(int(k))))
+    params = task_plant(task, plant_params)
+    c0, fmax = unit_sizes(params)
+    recs = []
+    for r in range(int(k)):
+        tr = m.trace[r]
+        per = [recruitment_metrics(episode_trace(tr, e, params=params, dt_s=tr["dt_s"]),
+                                   c0_nominal=c0, f_max_N=fmax, hold_window=win[0],
+                                   threshold_window=win[1]) for e in range(m.n_episodes)]
+        agg = aggregate_episodes(per)
+        recs.append(json.loads(json.dumps(
+            {mm: {kk: agg[mm][kk] for kk in _KEEP_MUSCLE if kk in agg[mm]}
+             for mm in ("muscle1", "muscle2")}, default=_jsonable)))
+    return {"k": int(k), "seed": int(seed), "probe": probe, "genomes": recs}
+
+
+def _timed(fn, *args):
+    """``(result, seconds)`` of ``fn(*args)`` (a side job, in this process or a worker)."""
+    t0 = time.perf_counter()
+    r = fn(*args)
+    return r, time.perf_counter() - t0
+
+
+def run_side_jobs(out, rs: ResolvedStudy) -> float:
+    """Run the missing side jobs here, one after another; returns their seconds."""
+    total = 0.0
+    for fn, args, write in side_jobs(pathlib.Path(out), rs):
+        r, dt = _timed(fn, *args)
+        write(r)
+        total += dt
+    return total
+
+
+def side_jobs(out: pathlib.Path, rs: ResolvedStudy) -> list[tuple]:
+    """The small jobs a study still needs: ``[(fn, args, writer)]``; ``writer(result)``
+    stores a result in the study folder.  Baselines and the random sample, each once."""
+    try:
+        import neuroevo.analysis.analyze  # noqa: F401
+    except ImportError:  # HOOK: analyze has not landed
+        return []
+    ref = rs.run_dict(rs.study.reference, rs.study.seeds[0])
+    jobs = []
+    for name, b in rs.baselines.items():
+        target = out / "analysis" / "baselines" / f"{name}.json"
+        if target.is_file():
+            continue
+        genes = None
+        if b["kind"] == "file":
+            from genomes import io as gio
+            genes = [float(x) for x in gio.load_genome(b["ref"]).genes]
+
+        def write(res, name=name, target=target):
+            from genomes import io as gio
+            from neuroevo.config import resolve_encoding, resolve_plant, validate_dict
+            cfg = validate_dict(ref, "baseline")
+            gfile = out / "baselines" / f"{name}.json"
+            gfile.parent.mkdir(parents=True, exist_ok=True)
+            import numpy as np
+            gio.save_genome(gfile, resolve_encoding(cfg, resolve_plant(cfg)),
+                            np.asarray(res["genes"], dtype=np.float64),
+                            metadata={"baseline": name})
+            a = res["analysis"]
+            _atomic_json(target, {"name": name, "genome": str(gfile.relative_to(out)),
+                                  "analysis": a, "cost": a.get("task_cost") if a else None})
+        jobs.append((baseline_job, (ref, name, genes, rs.study.probe), write))
+    target = out / "analysis" / "random_sample.json"
+    if not target.is_file():
+        jobs.append((random_job, (ref, rs.study.probe), lambda res, t=target: _atomic_json(t, res)))
+    return jobs
 
 
 # ---------------------------------------------------------------------------
@@ -262,7 +495,7 @@ def load_resolved(out) -> tuple[ResolvedStudy, str]:
         rs = ResolvedStudy(StudyConfig.model_validate(r["study"]),
                            pathlib.Path(r["study_file"]) if r.get("study_file") else None,
                            pathlib.Path(r["base_file"]) if r.get("base_file") else None,
-                           r["experiments"], r.get("baselines", {}))
+                           r["experiments"], r.get("baselines", {}), r.get("base_data"))
     except (OSError, ValueError, KeyError, TypeError, json.JSONDecodeError) as exc:
         raise UserError(f"{p}: not a readable study record ({exc})") from None
     if study_hash(rs) != meta.get("hash"):
@@ -287,7 +520,10 @@ def _study_diff(a: dict, b: dict, prefix: str = "") -> list[str]:
 
 
 def _check_unchanged(rs: ResolvedStudy, h: str, warn: Callable[[str], None]) -> None:
-    """Refuse when the study file the study was started from now says something else."""
+    """Refuse when the study file the study was started from, or its base experiment file,
+    now says something else (naming what).  When both files are as they were but the
+    resolved experiments differ (the code's defaults changed, e.g. a new key), warn and
+    go on with the stored experiments: each run folder checks its own checkpoint."""
     if rs.path is None or not rs.path.is_file():
         warn(f"warning: the study file {rs.path} is gone; resuming the stored study")
         return
@@ -296,17 +532,27 @@ def _check_unchanged(rs: ResolvedStudy, h: str, warn: Callable[[str], None]) -> 
     except UserError as exc:
         raise UserError(f"study resume refused: the study file {rs.path} changed and no longer "
                         f"validates ({exc})") from None
-    if study_hash(now) != h:
-        old, new = rs.to_dict(), now.to_dict()
-        changed = [c for c in _study_diff(
-            {"study": {k: v for k, v in old["study"].items() if k not in ("name", "description")},
-             "experiments": old["experiments"]},
-            {"study": {k: v for k, v in new["study"].items() if k not in ("name", "description")},
-             "experiments": new["experiments"]})] or ["(hash differs)"]
+    if study_hash(now) == h:
+        return
+    old, new = rs.to_dict(), now.to_dict()
+    skip = ("name", "description")
+    mine = _study_diff({k: v for k, v in old["study"].items() if k not in skip},
+                       {k: v for k, v in new["study"].items() if k not in skip})
+    if old.get("base_data") is not None:
+        mine += [f"base {c}" for c in _study_diff(old["base_data"], new["base_data"] or {})]
+    mine += [f"baselines.{n}: the genome file changed" for n in old["baselines"]
+             if n in new["baselines"] and old["baselines"][n].get("sha256")
+             != new["baselines"][n].get("sha256")]
+    if mine:
         raise UserError(f"study resume refused: the study file {rs.path} changed since the study "
-                        f"started: " + "; ".join(changed[:3])
-                        + (f"; and {len(changed) - 3} more" if len(changed) > 3 else "")
+                        f"started: " + "; ".join(mine[:3])
+                        + (f"; and {len(mine) - 3} more" if len(mine) > 3 else "")
                         + " (start the changed study in a new --out folder)")
+    changed = _study_diff(old["experiments"], new["experiments"]) or ["(hash differs)"]
+    warn(f"warning: the study file is unchanged but its experiments now resolve differently "
+         f"(new code defaults?): {'; '.join(changed[:2])}"
+         + (f"; and {len(changed) - 2} more" if len(changed) > 2 else "")
+         + "; resuming the stored experiments")
 
 
 def _jobs(out: pathlib.Path, rs: ResolvedStudy, threads: Optional[int]) -> list[dict]:
@@ -336,17 +582,18 @@ def _progress(total: int, initial: int, enabled: Optional[bool]):
                 dynamic_ncols=True, file=sys.stderr, desc="study")
 
 
-def _run_local(jobs, bar, analyzer) -> list[dict]:
+def _run_local(jobs, bar, analyzer, side, out, rs) -> tuple[list[dict], float]:
     res = []
     for job in jobs:
         r = execute_job(job, analyzer)
         res.append(r)
         bar.set_postfix_str(f"{r['condition']} seed {r['seed']}: {r['status']}")
         bar.update(1)
-    return res
+    side_s = run_side_jobs(out, rs) if side else 0.0
+    return res, side_s
 
 
-def _run_dask(jobs, bar, dask: dict, analyzer) -> tuple[list[dict], float]:
+def _run_dask(jobs, bar, dask: dict, analyzer, side, out, rs) -> tuple[list[dict], float, float]:
     import logging
     from distributed import Client, LocalCluster, as_completed
     t0 = time.perf_counter()
@@ -368,24 +615,37 @@ def _run_dask(jobs, bar, dask: dict, analyzer) -> tuple[list[dict], float]:
         client = Client(cluster, set_as_default=False)
     start_s = time.perf_counter() - t0
     res = []
+    side_s = 0.0
     try:
+        # the small side jobs first (baselines, random sample): a worker takes one before
+        # its first run, so they are done long before the last run
+        sj = side_jobs(out, rs) if side else []
+        sfuts = [client.submit(_timed, fn, *args, pure=False, retries=1,
+                               key=f"study-side-{i}-{uuid.uuid4().hex[:8]}")
+                 for i, (fn, args, _w) in enumerate(sj)]
+        writers = {f.key: w for f, (_fn, _a, w) in zip(sfuts, sj)}
         futs = [client.submit(execute_job, job, analyzer, pure=False, retries=1,
                               key=f"study-{job['condition']}-seed{job['seed']}-{uuid.uuid4().hex[:8]}")
                 for job in jobs]
         try:
-            for fut in as_completed(futs, loop=client.loop):
+            for fut in as_completed(sfuts + futs, loop=client.loop):
+                if fut.key in writers:
+                    r, dt = fut.result()
+                    writers[fut.key](r)
+                    side_s += dt
+                    continue
                 r = fut.result()
                 res.append(r)
                 bar.set_postfix_str(f"{r['condition']} seed {r['seed']}: {r['status']}")
                 bar.update(1)
         finally:
-            for f in futs:
+            for f in sfuts + futs:
                 f.cancel()
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
-    return res, start_s
+    return res, start_s, side_s
 
 
 def _execute(out: pathlib.Path, rs: ResolvedStudy, command: str, t_start: float, *,
@@ -401,31 +661,29 @@ def _execute(out: pathlib.Path, rs: ResolvedStudy, command: str, t_start: float,
     start_s = 0.0
     try:
         if dask:
-            results, start_s = _run_dask(jobs, bar, dask, analyzer)
+            results, start_s, side_s = _run_dask(jobs, bar, dask, analyzer, report, out, rs)
         else:
-            results = _run_local(jobs, bar, analyzer)
+            results, side_s = _run_local(jobs, bar, analyzer, report, out, rs)
     finally:
         bar.close()
     t_runs = time.perf_counter() - t0
     t1 = time.perf_counter()
     rep = None
     if report:
-        from neuroevo.study.report import analyse_baselines, write_report
-        analyse_baselines(out, rs)
+        from neuroevo.study.report import write_report
         rep = write_report(out)
     t_report = time.perf_counter() - t1
     total = time.perf_counter() - t_start
     run_s = sum(r["run_s"] for r in results)
     ana_s = sum(r["analysis_s"] for r in results)
     workers = (dask.get("workers") or 1) if dask else 1
-    # outside the runs: set-up, cluster start, the runs span not spent in a run
-    # (idle workers at the tail are not counted: they are the runs' own imbalance),
-    # analysis, baselines and report
-    outside = t_setup + start_s + ana_s / max(1, workers) + t_report
+    # outside the runs: set-up, cluster start, the analysis of each run, the side jobs
+    # (baselines, random sample; work on the workers counted per worker) and the report
+    outside = t_setup + start_s + (ana_s + side_s) / max(1, workers) + t_report
     timing = {"command": command, "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
               "total_s": total, "setup_s": t_setup, "cluster_start_s": start_s,
               "runs_span_s": t_runs, "runs_sum_s": run_s, "analysis_sum_s": ana_s,
-              "report_s": t_report, "workers": workers, "n_runs": len(jobs),
+              "side_jobs_s": side_s, "report_s": t_report, "workers": workers, "n_runs": len(jobs),
               "already_done": done0, "outside_s": outside,
               "outside_share": outside / total if total > 0 else None,
               "runs": {f"{r['condition']}/seed_{r['seed']}": {

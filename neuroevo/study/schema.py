@@ -101,6 +101,8 @@ class ResolvedStudy:
     base_path: Optional[pathlib.Path]
     experiments: dict[str, dict]
     baselines: dict[str, dict] = field(default_factory=dict)
+    #: the base experiment file's own data (before defaults): what the user wrote
+    base_data: Optional[dict] = None
 
     @property
     def conditions(self) -> list[str]:
@@ -125,7 +127,8 @@ class ResolvedStudy:
                 "study_file": str(self.path) if self.path else None,
                 "base_file": str(self.base_path) if self.base_path else None,
                 "experiments": self.experiments,
-                "baselines": self.baselines}
+                "baselines": self.baselines,
+                "base_data": self.base_data}
 
 
 def study_hash(resolved: "ResolvedStudy | dict") -> str:
@@ -314,7 +317,8 @@ def parse_study(text: str, source: str = "<study>", folder: Optional[pathlib.Pat
             raise UserError(f"{where}: conditions.{name}: {exc}") from None
         experiments[name] = resolved_dict(cfg)
     baselines = _baselines(study, folder, source, root)
-    return ResolvedStudy(study, path, base_path.resolve(), experiments, baselines)
+    return ResolvedStudy(study, path, base_path.resolve(), experiments, baselines,
+                         json.loads(json.dumps(base_data)))
 
 
 def load_study(path) -> ResolvedStudy:

@@ -145,11 +145,14 @@ def test_report_contract_and_numbers(finished):
         assert rep["conditions"][c]["muscle1"]["rho"]["median"] == pytest.approx(float(np.median(ok)))
     # files
     rows = (out / "study.csv").read_text().splitlines()
-    assert len(rows) == 1 + 9 and rows[0].startswith("condition,seed,generation,cost")
+    assert len(rows) == 1 + 9 and rows[0].startswith("condition,seed,generation,cost,probe_cost")
     assert "| heavy | 3 |" in (out / "study.md").read_text()
     for p in ("rho_by_condition.png", "cost_by_condition.png", "rho_over_generations.png"):
         assert (out / "plots" / p).stat().st_size > 1000
     assert rep["checks"]["gen0_rho"]["muscle1"]["n"] >= 1
+    rc = rep["checks"]["random_rho"]             # 40 unselected random genomes
+    assert rc["k"] == 40 and rc["muscle1"]["ordered_share"]["n"] == 40
+    assert set(rep["conditions"]["heavy"]["task"]) == {"muscle1", "muscle2"}
     # the report command prints the same JSON
     t = res.timings
     assert t["n_runs"] == 9 and 0 <= t["outside_share"] <= 1
