@@ -21,11 +21,13 @@ _ROOT = pathlib.Path(__file__).resolve().parent.parent
 RESULT_PACKAGES = ("core", "plant", "genomes", "neuroevo")
 
 #: Parts of those packages that cannot change a run's results (views, exports,
-#: the command line, benchmarks, analysis of finished runs, study bookkeeping).
+#: the command line, benchmarks, analysis of finished runs, study bookkeeping,
+#: the recruitment probes and the run log's per-generation recruitment records).
 #: Everything else found under ``RESULT_PACKAGES`` is hashed, so a new module
 #: counts by default.
 RESULT_NEUTRAL = ("neuroevo/view", "neuroevo/export", "neuroevo/analysis", "neuroevo/study",
-                  "neuroevo/cli.py", "neuroevo/bench.py")
+                  "neuroevo/cli.py", "neuroevo/bench.py", "neuroevo/sim/probes.py",
+                  "neuroevo/runs/recruitment_log.py")
 
 
 def result_sources(root: pathlib.Path = _ROOT) -> list[pathlib.Path]:
