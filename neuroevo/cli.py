@@ -14,7 +14,7 @@ Subcommands (``neuroevo SUBCOMMAND --help`` for each)::
     inspect RUN_DIR [--json]
     export RUN_DIR [--generation G | --genome FILE] --format nir --out FILE.nir
     schema [--out FILE]
-    bench [--quick] [--skip-cold]
+    bench [--quick] [--skip-cold] [--kernel lockstep|pair|both]
     demo [--out RUN_DIR] [--generations N]
 
 Exit status: 0 success; 2 user error (bad or missing file, bad key, type or
@@ -207,7 +207,7 @@ def cmd_schema(args) -> int:
 
 def cmd_bench(args) -> int:
     from neuroevo.bench import main as bench_main
-    return bench_main(quick=args.quick, skip_cold=args.skip_cold)
+    return bench_main(quick=args.quick, skip_cold=args.skip_cold, kernel=args.kernel)
 
 
 def _find_demo() -> Optional[pathlib.Path]:
@@ -373,6 +373,9 @@ def build_parser() -> argparse.ArgumentParser:
                        "seconds per generation, share outside the kernel")
     b.add_argument("--quick", action="store_true", help="fewer generations (a smoke run)")
     b.add_argument("--skip-cold", action="store_true", help="skip the cold-cache subprocess")
+    b.add_argument("--kernel", choices=["lockstep", "pair", "both"], default=None,
+                   help="closed-loop kernel of the runs (default lockstep); both: the demo with "
+                        "each, interleaved, and their ratio (same bits)")
     b.set_defaults(func=cmd_bench)
 
     d = sub.add_parser("demo", help="run experiments/demo.yaml into runs/demo, then replay it")
