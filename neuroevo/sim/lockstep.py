@@ -87,9 +87,10 @@ __all__ = ["BLOCK", "LaneParams", "EpisodeArrays", "PairState", "KernelOutputs",
 
 #: Pairs per lockstep block.  The default network has 32 LIF neurons, so a block's LIF
 #: loop is 8 x 32 = 256 doubles: 32 AVX-512 registers of 8 doubles (LLVM emits 4-wide
-#: AVX2-width vectors here, interleaved 2), long enough that the per-loop set-up and
-#: aliasing checks cost little; larger blocks gained nothing measurable (see
-#: docs/architecture.md) and make the ragged last block of a small batch idler.
+#: vectors here, interleaved 2), long enough that the per-loop set-up and aliasing checks
+#: cost little.  Measured (CPU us a pair-step, random genomes, serial, 2026-12-15):
+#: block 1: 2.49, 2: 1.44, 4: 1.33, 8: 1.33, 16: 1.34, 32: 1.35; larger blocks gain
+#: nothing and leave the ragged last block of a small batch idler.
 BLOCK = 8
 
 _KNOWN_METRICS = ("error_rms", "overshoot", "desens", "pain", "effort", "contact", "withdrawal",
