@@ -48,12 +48,14 @@ checkpoint: {{interval: 10, keep: 2}}
 
 
 def _identical(a: pathlib.Path, b: pathlib.Path) -> bool:
-    if (a / "study.json").read_bytes() != (b / "study.json").read_bytes():
-        return False
-    for p in (a / "analysis").rglob("*.json"):
-        if p.read_bytes() != (b / p.relative_to(a)).read_bytes():
-            return False
-    return True
+    """The two study folders hold the same result bits (differing files are printed)."""
+    files = [a / "study.json"] + sorted((a / "analysis").rglob("*.json")) \
+        + sorted((a / "runs").rglob("best_genome.json"))
+    diff = [str(p.relative_to(a)) for p in files
+            if p.read_bytes() != (b / p.relative_to(a)).read_bytes()]
+    if diff:
+        print(f"  differ between {a.name} and {b.name}: {', '.join(diff[:8])}", flush=True)
+    return not diff
 
 
 def main(argv=None) -> int:

@@ -20,8 +20,21 @@
 #   size-principle reference controller is measured on the same probe.
 # Run: neuroevo study run experiments/studies/recruitment.yaml --out /work/study_out
 #        --backend dask --workers 2 --progress
-# Takes: (filled in from the measured run below)
-# Result: (filled in from study.json below)
+# Takes: 662 s (11.0 min) for the 40 runs of 500 generations on the shared 2-core
+#   machine (load 3-7 from other jobs, 2026-12-15), 3.2 % of it outside the runs;
+#   the same study at 250 generations 13.0 min, at 160 generations 23.3 min (load
+#   10-13, before the lockstep kernel's speed-ups). On a quiet 2-core machine expect
+#   about 10 min; the budget of the issue (<= 60 min) leaves room for 2-4x longer runs.
+# Result (docs/science.md; the report: results/recruitment/study.md): no size order
+#   in any condition: in muscle 1, 0 of 40 seeds have rho above the permutation null's
+#   97.5th percentile (0.729); the evolved controllers switch nearly all units on at
+#   once and grade force by rate (median rho -0.29 to -0.44 is the tie pattern of one
+#   late unit, not a reversed order); the size-principle controller has rho 0.99 on
+#   the same probe. The desensitization penalty keeps C0 near nominal (lowest FR ratio
+#   0.61 -> 0.92) by lower rates (FR 95 -> 89 pulses/s), not by rotation (switches ~0),
+#   at the price of a less steady force (CV 0.124 -> 0.177); energy effort changes
+#   nothing measurable; steadiness lowers the force CV (0.124 -> 0.102) without order.
+#   Generation 0: random genomes' rho centres on 0 (muscle 1 -0.02 [-0.29, 0.16]).
 name: recruitment
 description: Recruitment under five fitness pressures, sustained-load hold, 8 seeds each.
 base: bases/recruitment_hold.yaml

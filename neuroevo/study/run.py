@@ -680,7 +680,8 @@ def _execute(out: pathlib.Path, rs: ResolvedStudy, command: str, t_start: float,
     # outside the runs: set-up, cluster start, the analysis of each run, the side jobs
     # (baselines, random sample; work on the workers counted per worker) and the report
     outside = t_setup + start_s + (ana_s + side_s) / max(1, workers) + t_report
-    timing = {"command": command, "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
+    started = time.strftime("%Y-%m-%dT%H:%M:%S", time.localtime(time.time() - total))
+    timing = {"command": command, "started": started,
               "total_s": total, "setup_s": t_setup, "cluster_start_s": start_s,
               "runs_span_s": t_runs, "runs_sum_s": run_s, "analysis_sum_s": ana_s,
               "side_jobs_s": side_s, "report_s": t_report, "workers": workers, "n_runs": len(jobs),

@@ -9,17 +9,17 @@
 #   At this load muscle 1 must fire many units hard for the whole episode, so a
 #   unit driven every 10 ms tick for 0.2 s desensitizes (seed (39)-(40)).
 #   Fitness: the error only; the study's conditions add the other pressures.
-#   Generational GA as the demo (vectorised), population 40, 160 generations.
-# Takes: about 20 s of CPU per run on one core (19 200 limb-seconds); measured
-#   with 2 runs at once on the shared 2-core machine: 53-145 s of wall time per
-#   pair of runs depending on the load from other jobs (2026-12-15).
-# Expect: best cost about 1.3-1.5 at generation 0 (the limb falls) -> about 0.02 rad
-#   (pilot, seed 1, 200 generations: 1.277 -> 0.0142).
+#   Generational GA as the demo (vectorised), population 40, 500 generations.
+# Takes: 18-68 s (median 30 s) per run on one core, measured with 2 runs at once on
+#   the shared 2-core machine (load 3-7 from other jobs, 2026-12-15; 60 000
+#   limb-seconds per run).
+# Expect: best cost 1.277 at generation 0 (seed 1; the limb falls) -> about 0.01 rad
+#   RMS error (study medians 0.0098-0.0140 rad over the five conditions).
 name: recruitment_hold
 description: Hold 90 deg for 3 s against a load of 0.3 of muscle 1's maximal torque; error only.
 seed: 1
 population: 40
-generations: 250
+generations: 500
 task:
   name: hold
   target_deg: 90.0

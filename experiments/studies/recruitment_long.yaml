@@ -1,0 +1,22 @@
+# yaml-language-server: $schema=./schema.json
+#
+# recruitment_long: recruitment.yaml with twice the evolution (1000 generations instead
+#   of 500), the same base, conditions, weights, seeds and probe: does longer evolution
+#   change the answer?  (docs/science.md, "Results")
+# Run: neuroevo study run experiments/studies/recruitment_long.yaml --out /work/study_out_1000
+#        --backend dask --workers 2 --progress
+# Takes / Result: see docs/science.md.
+name: recruitment_long
+description: recruitment.yaml at 1000 generations.
+base: bases/recruitment_hold.yaml
+conditions:
+  error_only: {generations: 1000}
+  desens: {generations: 1000, fitness.weights.desens: 0.5}
+  energy: {generations: 1000, fitness.effort_mode: energy, fitness.weights.effort: 0.05}
+  steadiness: {generations: 1000, fitness.weights.steadiness: 0.1}
+  desens_energy: {generations: 1000, fitness.weights.desens: 0.5, fitness.effort_mode: energy,
+                  fitness.weights.effort: 0.05}
+seeds: [1, 2, 3, 4, 5, 6, 7, 8]
+reference: error_only
+probe: ramp
+baselines: [size-principle]
