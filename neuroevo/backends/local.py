@@ -1,37 +1,15 @@
-"""The embedded default backend: the numba kernel in this process."""
+"""The embedded default backend: the numba kernel in this process; the protocol every backend satisfies."""
 
 from __future__ import annotations
 
-import hashlib
-import json
-from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Protocol, Sequence, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
 from core.errors import UserError
-
-__all__ = [
-    "EvalSpec",
-    "Backend",
-    "LocalBackend",
-    "Evaluator",
-    "default_evaluator",
-    "build_spec",
-    "spec_from_config",
-    "built_objects",
-    "make_backend",
-    "batch_ranges",
-    "auto_batch_count",
-    "concat_metrics",
-    "metrics_from_dict",
-    "check_genes",
-]
-
-#: ``evaluator(spec, genes (n, n_genes) float64, generation, index_offset, threads) -> Metrics``
-Evaluator = Callable[["EvalSpec", np.ndarray, int, int, "int | None"], Any]
-
 from neuroevo.backends.spec import EvalSpec, Evaluator, built_objects, check_genes, default_evaluator
+
+__all__ = ["Backend", "LocalBackend"]
 
 
 # --------------------------------------------------------------------------------

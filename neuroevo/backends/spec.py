@@ -1,21 +1,4 @@
-"""Evaluation backends: where a generation's population is evaluated.
-
-The generation loop (``neuroevo.evolution.loop``) hands a backend the gene matrix of a
-generation and gets the metrics back; it never knows where the kernel ran.
-Two backends exist:
-
-- :class:`LocalBackend` (the embedded default, ``backend: {name: local}``):
-  the numba kernel on this machine's cores, in this process.  Nothing to start.
-- :class:`neuroevo.backends.dask_cluster.DaskBackend` (``backend: {name: dask}``): the population is
-  split into contiguous batches that Dask workers evaluate with the same
-  kernel.  Imported lazily, so a local run never imports ``distributed``.
-
-Both satisfy the :class:`Backend` protocol and give **bit-identical** metrics:
-a batch of rows ``i:j`` is evaluated as
-``evaluate(genes[i:j], ..., index_offset=i)``, and every random stream of the
-kernel is keyed by the *global* individual index (``docs/architecture.md``,
-"Determinism rules"), so neither the batch split nor the worker count nor the
-thread count can change a bit.
+"""The evaluation a backend runs, as plain data, and the helpers every backend shares.
 
 What a backend needs to know about the evaluation is an :class:`EvalSpec`:
 plain data (encoding name and parameters, task dict, plant parameter dict,
@@ -39,7 +22,7 @@ from __future__ import annotations
 import hashlib
 import json
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Protocol, Sequence, runtime_checkable
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -47,17 +30,15 @@ from core.errors import UserError
 
 __all__ = [
     "EvalSpec",
-    "Backend",
-    "LocalBackend",
     "Evaluator",
     "default_evaluator",
     "build_spec",
     "spec_from_config",
     "built_objects",
-    "make_backend",
     "batch_ranges",
     "auto_batch_count",
     "concat_metrics",
+    "metrics_to_dict",
     "metrics_from_dict",
     "check_genes",
 ]
