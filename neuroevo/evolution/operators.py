@@ -5,11 +5,17 @@ Individuals are :class:`Individual` (a ``list`` of floats with a DEAP
 module-global ``creator`` (one class per number of objectives, cached; every
 weight is -1: all objectives are costs).
 
-DEAP operators draw from Python's *global* ``random`` module.  The loop owns
-one Python random state (seeded from the experiment seed and saved in every
-checkpoint); :class:`PyRandom` swaps it into the global module around operator
-calls and takes it back out afterwards, so nothing else that uses ``random``
-disturbs it and a checkpoint captures it exactly.
+DEAP operators draw from the ``random`` module.  The loop owns one Python
+random state (seeded from the experiment seed and saved in every checkpoint).
+DEAP's operator modules (``deap.tools.selection``, ``crossover``, ``mutation``,
+``emo``) and this module draw through :data:`THREAD_RANDOM` instead of the
+global module: inside ``with PyRandom(...)`` it is that loop's own
+``random.Random`` in the calling thread, elsewhere the global module (so other
+users of DEAP see no change).  It used to be the global module's state swapped
+in and out, which another thread drawing from ``random`` meanwhile (a Dask
+worker's event loop does) silently shifted: runs inside Dask workers lost
+their determinism at random generations.  The draws are the same numbers in
+the same order as before (the regression table is unchanged).
 
 Operator parameters (``neuroevo.config``):
 
@@ -29,14 +35,36 @@ NSGA-II sorting and CMA-ES stay DEAP's in both engines.
 from __future__ import annotations
 
 import random
+import threading
 from functools import lru_cache
 
+import deap.tools.crossover
+import deap.tools.emo
+import deap.tools.mutation
+import deap.tools.selection
 import numpy as np
 from deap import base, tools
 
 __all__ = ["Individual", "fitness_class", "make_individuals", "genes_of", "fits_of",
            "PyRandom", "Variation", "NumpyVariation", "fitness_handles", "clone",
-           "py_random_state", "seeded_py_state"]
+           "py_random_state", "seeded_py_state", "THREAD_RANDOM"]
+
+
+class _ThreadRandom:
+    """Stands in for the ``random`` module: the active :class:`PyRandom`'s generator
+    in this thread, else the global ``random`` module."""
+
+    _local = threading.local()
+
+    def __getattr__(self, name):
+        rng = getattr(_ThreadRandom._local, "rng", None)
+        return getattr(random if rng is None else rng, name)
+
+
+#: What DEAP's operator modules and this module draw from (see the module docstring).
+THREAD_RANDOM = _ThreadRandom()
+for _mod in (deap.tools.selection, deap.tools.crossover, deap.tools.mutation, deap.tools.emo):
+    _mod.random = THREAD_RANDOM
 
 
 class Individual(list):
@@ -108,21 +136,25 @@ def py_random_state(state_json) -> "PyRandom":
 
 
 class PyRandom:
-    """Holds the loop's Python random state; ``with pr:`` makes it the global one."""
+    """Holds the loop's Python random state; ``with pr:`` makes it what DEAP's operators
+    draw from in this thread (:data:`THREAD_RANDOM`), never touching the global module."""
 
     def __init__(self, state_json):
         self.state = state_from_json(state_json)
-        self._saved = None
+        self._rng = None
+        self._outer = None
 
     def __enter__(self):
-        self._saved = random.getstate()
-        random.setstate(self.state)
+        self._rng = random.Random()
+        self._rng.setstate(self.state)
+        self._outer = getattr(_ThreadRandom._local, "rng", None)
+        _ThreadRandom._local.rng = self._rng
         return self
 
     def __exit__(self, *exc):
-        self.state = random.getstate()
-        random.setstate(self._saved)
-        self._saved = None
+        self.state = self._rng.getstate()
+        _ThreadRandom._local.rng = self._outer
+        self._rng = self._outer = None
         return False
 
     def to_json(self) -> list:
@@ -183,11 +215,11 @@ class Variation:
         """deap.algorithms.varAnd with a fast clone; call inside ``with PyRandom``."""
         off = [clone(ind) for ind in offspring]
         for i in range(1, len(off), 2):
-            if random.random() < cxpb:
+            if THREAD_RANDOM.random() < cxpb:
                 off[i - 1], off[i] = self.cx(off[i - 1], off[i])
                 del off[i - 1].fitness.values, off[i].fitness.values
         for i in range(len(off)):
-            if random.random() < mutpb:
+            if THREAD_RANDOM.random() < mutpb:
                 off[i], = self.mut(off[i])
                 del off[i].fitness.values
         return off
@@ -196,19 +228,19 @@ class Variation:
         """deap.algorithms.varOr with a fast clone; call inside ``with PyRandom``."""
         off = []
         for _ in range(lambda_):
-            op = random.random()
+            op = THREAD_RANDOM.random()
             if op < cxpb:
-                a, b = [clone(x) for x in random.sample(population, 2)]
+                a, b = [clone(x) for x in THREAD_RANDOM.sample(population, 2)]
                 a, b = self.cx(a, b)
                 del a.fitness.values
                 off.append(a)
             elif op < cxpb + mutpb:
-                a = clone(random.choice(population))
+                a = clone(THREAD_RANDOM.choice(population))
                 a, = self.mut(a)
                 del a.fitness.values
                 off.append(a)
             else:
-                off.append(clone(random.choice(population)))
+                off.append(clone(THREAD_RANDOM.choice(population)))
         return off
 
 
