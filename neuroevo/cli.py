@@ -127,10 +127,7 @@ def cmd_resume(args) -> int:
 
 
 def cmd_replay(args) -> int:
-    try:
-        from neuroevo.runs.replay import replay_run
-    except ImportError as exc:
-        raise RuntimeError(f"replay is not available: {exc}") from exc
+    from neuroevo.runs.replay import replay_run
     run_dir = pathlib.Path(args.run_dir)
     if not run_dir.is_dir():
         raise UserError(f"{run_dir}: no such run folder")

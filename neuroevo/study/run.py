@@ -80,11 +80,7 @@ def _atomic_json(path: pathlib.Path, obj: Any) -> None:
 def _study_lock(out: pathlib.Path):
     """One writer per study folder (``neuroevo.runs.lock``; each run folder is locked
     by ``start_run``/``resume_run`` themselves where they take the run lock)."""
-    try:
-        from neuroevo.runs.lock import run_lock
-    except ImportError:  # pragma: no cover - HOOK: the run-folder lock has not landed
-        yield out
-        return
+    from neuroevo.runs.lock import run_lock
     with run_lock(out):
         yield out
 
@@ -138,22 +134,6 @@ def _jsonable(x):
     if isinstance(x, np.ndarray):
         return x.tolist()
     return str(x)
-
-
-def _series(records: list, probe: Optional[str]) -> Optional[dict]:
-    """rho of each generation's best from the run log's recruitment records (on the probe,
-    or on the task without one): ``{"generation": [...], "muscle1": [...], "muscle2": [...]}``."""
-    gens, rho = [], {"muscle1": [], "muscle2": []}
-    for r in records:
-        rec = r.get("recruitment")
-        if not isinstance(rec, dict):
-            continue
-        part = rec.get("probe") if probe is not None else rec.get("task")
-        gens.append(int(r["generation"]))
-        for m in rho:
-            v = (part or {}).get(m, {}).get("rho") if isinstance(part, dict) else None
-            rho[m].append(v if isinstance(v, (int, float)) else None)
-    return {"generation": gens, **rho} if gens else None
 
 
 def _log_records(run_dir: pathlib.Path) -> tuple[Optional[dict], list]:
@@ -225,11 +205,8 @@ def default_analyzer(run_dir, probe: Optional[str]) -> Optional[dict]:
     ``gen0``: generation 0's best, from the run log's recruitment record of generation
     0 (the same metrics, computed during the run: ``neuroevo.analysis.genlog``), or
     analysed here when the log has none.  ``series``: rho of every generation's best
-    (:func:`_series`).  None while analyze is absent."""
-    try:
-        from neuroevo.analysis.analyze import analyze_genome
-    except ImportError:  # HOOK: analyze has not landed: costs only, no recruitment figures
-        return None
+    (:func:`_series`)."""
+    from neuroevo.analysis.analyze import analyze_genome
     import numpy as np
     from neuroevo.runs import checkpoint as ck
     from neuroevo.runs import runlog
@@ -351,10 +328,6 @@ def run_side_jobs(out, rs: ResolvedStudy) -> float:
 def side_jobs(out: pathlib.Path, rs: ResolvedStudy) -> list[tuple]:
     """The small jobs a study still needs: ``[(fn, args, writer)]``; ``writer(result)``
     stores a result in the study folder.  Baselines and the random sample, each once."""
-    try:
-        import neuroevo.analysis.analyze  # noqa: F401
-    except ImportError:  # HOOK: analyze has not landed
-        return []
     ref = rs.run_dict(rs.study.reference, rs.study.seeds[0])
     jobs = []
     for name, b in rs.baselines.items():

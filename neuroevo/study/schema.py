@@ -217,10 +217,7 @@ def _check_condition_keys(study: StudyConfig, source: str, root) -> None:
 
 def _baselines(study: StudyConfig, folder: pathlib.Path, source: str, root) -> dict:
     out: dict[str, dict] = {}
-    try:
-        from neuroevo.analysis.baselines import BASELINES  # type: ignore
-    except Exception:  # noqa: BLE001 - not landed yet: names cannot be checked here
-        BASELINES = None
+    from neuroevo.analysis.baselines import BASELINES
     for i, b in enumerate(study.baselines):
         p = (folder / b)
         if p.suffix in (".json",) or p.is_file():
@@ -230,7 +227,7 @@ def _baselines(study: StudyConfig, folder: pathlib.Path, source: str, root) -> d
             out[p.stem] = {"kind": "file", "ref": str(p.resolve()),
                            "sha256": hashlib.sha256(p.read_bytes()).hexdigest()}
             continue
-        if BASELINES is not None and b not in BASELINES:
+        if b not in BASELINES:
             raise UserError(f"{_where(source, root, ['baselines', i])}: baselines.{i}: unknown "
                             f"baseline {b!r} (expected a genome file or one of: "
                             f"{', '.join(sorted(BASELINES))})")
@@ -242,10 +239,7 @@ def _check_probe(study: StudyConfig, source: str, root) -> None:
     """The probe must be known and its task buildable by this version (before any run)."""
     if study.probe is None:
         return
-    try:
-        from neuroevo.analysis.analyze import resolve_probe
-    except ImportError:  # pragma: no cover - HOOK: analyze has not landed
-        return
+    from neuroevo.analysis.analyze import resolve_probe
     try:
         resolve_probe(study.probe)
     except UserError as exc:
