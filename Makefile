@@ -33,6 +33,8 @@ bench: $(STAMP)
 	$(PY) benchmarks/closed_loop.py
 	$(VENV)/bin/neuroevo bench
 	$(PY) benchmarks/dask_scaling.py
+	$(PY) benchmarks/dask_study.py
+	$(PY) benchmarks/recruitment_metrics.py
 
 clean:
 	rm -rf $(VENV) runs build *.egg-info
