@@ -17,21 +17,9 @@ kernel is keyed by the *global* individual index (``docs/architecture.md``,
 "Determinism rules"), so neither the batch split nor the worker count nor the
 thread count can change a bit.
 
-What a backend needs to know about the evaluation is an :class:`EvalSpec`:
-plain data (encoding name and parameters, task dict, plant parameter dict,
-seed) that is cheap to ship to a worker.  Workers rebuild the encoding, task
-and plant parameters from it once and keep them in :data:`_BUILD_CACHE`, keyed
-by :meth:`EvalSpec.digest`.
-
-An *evaluator* is the function a backend calls on a batch::
-
-    evaluator(spec, genes, generation, index_offset, threads) -> Metrics
-
-with ``genes`` ``(n_batch, n_genes)`` float64 and the returned metrics a
-named-arrays object of arrays ``(n_batch, n_episodes)`` with ``.as_dict()``.
-The default, :func:`default_evaluator`, calls :func:`neuroevo.sim.evaluate`; tests
-(and future kernels) may pass another one.  It must be a module-level function
-so that it can be sent to workers by reference.
+What a backend needs to know about the evaluation is an :class:`EvalSpec`
+(plain data, cheap to ship to a worker); the *evaluator* it calls on each
+batch, and the helpers every backend shares, are in :mod:`neuroevo.backends.spec`.
 """
 
 from __future__ import annotations
