@@ -189,17 +189,9 @@ def cmd_export(args) -> int:
     return export_command(args)
 
 
-def cmd_schema(args) -> int:
+def _experiment_schema() -> dict:
     from neuroevo.config import experiment_json_schema
-    text = json.dumps(experiment_json_schema(), indent=2) + "\n"
-    if args.out:
-        try:
-            pathlib.Path(args.out).write_text(text, encoding="utf-8")
-        except OSError as exc:
-            raise UserError(f"{args.out}: cannot write ({exc.strerror})") from None
-    else:
-        sys.stdout.write(text)
-    return 0
+    return experiment_json_schema()
 
 
 def cmd_bench(args) -> int:
@@ -364,7 +356,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     sc = sub.add_parser("schema", help="print the experiment JSON Schema (for editors)")
     sc.add_argument("--out", metavar="FILE", help="write it to FILE instead of stdout")
-    sc.set_defaults(func=cmd_schema)
+    from neuroevo.study.cli import cmd_schema
+    sc.set_defaults(func=cmd_schema, make_schema=_experiment_schema)
 
     b = sub.add_parser("bench", help="time to first generation (cold/warm numba cache), "
                        "seconds per generation, share outside the kernel")

@@ -18,7 +18,7 @@ import sys
 
 from core.errors import UserError
 
-__all__ = ["add_parser"]
+__all__ = ["add_parser", "cmd_schema"]
 
 
 def _dask(args):
@@ -88,9 +88,17 @@ def cmd_validate(args) -> int:
     return 0
 
 
-def cmd_schema(args) -> int:
+def _study_schema() -> dict:
     from neuroevo.study.schema import study_json_schema
-    text = json.dumps(study_json_schema(), indent=2) + "\n"
+    return study_json_schema()
+
+
+def cmd_schema(args) -> int:
+    """Print ``args.make_schema()`` as indented JSON, or write it to ``args.out``.
+
+    Serves both ``neuroevo schema`` (the experiment schema) and ``neuroevo study schema``
+    (the study schema): each parser sets ``make_schema``."""
+    text = json.dumps(args.make_schema(), indent=2) + "\n"
     if args.out:
         try:
             pathlib.Path(args.out).write_text(text, encoding="utf-8")
@@ -145,4 +153,4 @@ def add_parser(sub, parser_class, progress_flags) -> None:
 
     sc = ss.add_parser("schema", help="print the study JSON Schema")
     sc.add_argument("--out", metavar="FILE")
-    sc.set_defaults(func=cmd_schema)
+    sc.set_defaults(func=cmd_schema, make_schema=_study_schema)
