@@ -5,5 +5,5 @@
 order (Spearman rho beside its permutation null, pairwise concordance), the
 pulse share, rate and duty of each fibre type, rotation in a hold window,
 desensitization and force steadiness; definitions in ``docs/recruitment.md``.
-Pure NumPy (+ ``scipy.stats``); nothing here runs the plant.
+Pure NumPy (``neuroevo.analysis.analyze`` and the studies add ``scipy.stats``); nothing here runs the plant.
 """

@@ -103,7 +103,6 @@ import math
 from typing import Any, Mapping, Sequence
 
 import numpy as np
-from scipy.stats import rankdata
 
 TYPE_NAMES = ("S", "FR", "FF")
 #: a C0 ratio below this counts as desensitized in ``time_below_0p9_s``
@@ -149,8 +148,24 @@ def _window_mask(window: Any, time_s: np.ndarray, dt: float, n: int, name: str) 
 
 
 def _ranks2(x: np.ndarray) -> np.ndarray:
-    """Twice the average ranks (1-based) of ``x``: int64, exact (ties give halves)."""
-    return np.rint(2.0 * rankdata(x, method="average")).astype(np.int64)
+    """Twice the average ranks (1-based) of ``x`` (no NaN): int64, exact (ties give halves).
+
+    ``2 * scipy.stats.rankdata(x, method="average")`` (tested against it), in integers:
+    a tie group over sorted positions ``i..j`` (0-based) has twice-rank ``i + j + 2``.
+    Written out so that a run process need not import ``scipy.stats`` (0.6 s) for it.
+    """
+    x = np.asarray(x)
+    n = x.size
+    order = np.argsort(x, kind="stable")
+    xs = x[order]
+    first = np.empty(n, dtype=bool)
+    first[:1] = True
+    first[1:] = xs[1:] != xs[:-1]
+    starts = np.flatnonzero(first)
+    ends = np.append(starts[1:], n) - 1
+    out = np.empty(n, dtype=np.int64)
+    out[order] = (starts + ends + 2)[np.cumsum(first) - 1]
+    return out
 
 
 def _rho_from_ranks2(rx: np.ndarray, ry: np.ndarray) -> float:

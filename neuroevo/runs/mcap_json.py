@@ -66,6 +66,8 @@ def to_jsonable(obj: Any) -> Any:
     if isinstance(obj, (list, tuple)):
         return [to_jsonable(v) for v in obj]
     if isinstance(obj, np.ndarray):
+        if obj.dtype.kind in "biu" or (obj.dtype.kind == "f" and np.isfinite(obj).all()):
+            return obj.tolist()  # Python bools, ints or finite floats already: nothing to walk
         return to_jsonable(obj.tolist())
     if isinstance(obj, (bool, np.bool_)):
         return bool(obj)
@@ -92,11 +94,12 @@ def restore_nonfinite(obj: Any) -> Any:
     return obj
 
 
-def dumps(message: Any) -> bytes:
+def dumps(message: Any, *, jsonable: bool = False) -> bytes:
     """Compact, strict JSON (UTF-8) of ``message`` (see ``to_jsonable``).
-    Python's float repr round-trips exactly, so finite floats survive bit for bit."""
-    return json.dumps(to_jsonable(message), separators=(",", ":"), allow_nan=False,
-                      ensure_ascii=False).encode("utf-8")
+    Python's float repr round-trips exactly, so finite floats survive bit for bit.
+    ``jsonable``: ``message`` is already ``to_jsonable``'s output (not walked again)."""
+    return json.dumps(message if jsonable else to_jsonable(message), separators=(",", ":"),
+                      allow_nan=False, ensure_ascii=False).encode("utf-8")
 
 
 # ---------------------------------------------------------------------------
@@ -156,11 +159,13 @@ class JsonMcapWriter:
         return cid
 
     def write(self, topic: str, message: Any, log_time_ns: int,
-              publish_time_ns: int | None = None, sequence: int = 0) -> None:
-        """Append one JSON message on ``topic`` (registered before) at ``log_time_ns``."""
+              publish_time_ns: int | None = None, sequence: int = 0, *,
+              jsonable: bool = False) -> None:
+        """Append one JSON message on ``topic`` (registered before) at ``log_time_ns``;
+        ``jsonable``: ``message`` is ``to_jsonable``'s output already (see :func:`dumps`)."""
         cid = self._channels[topic]
         t = int(log_time_ns)
-        self._writer.add_message(channel_id=cid, log_time=t, data=dumps(message),
+        self._writer.add_message(channel_id=cid, log_time=t, data=dumps(message, jsonable=jsonable),
                                  publish_time=t if publish_time_ns is None else int(publish_time_ns),
                                  sequence=sequence)
 

@@ -469,11 +469,11 @@ class RunLogWriter:
         r = None if recruitment is None else _normalise_recruitment(gen, recruitment)
         t = gen * NS_PER_GENERATION
         try:
-            self._w.write(TOPIC_STATS, s, t)
-            self._w.write(TOPIC_BEST, b, t)
+            self._w.write(TOPIC_STATS, s, t, jsonable=True)    # the _normalise_* are to_jsonable's
+            self._w.write(TOPIC_BEST, b, t, jsonable=True)
             if r is not None:
                 self._w.add_channel(TOPIC_RECRUITMENT, RECRUITMENT_SCHEMA)   # once
-                self._w.write(TOPIC_RECRUITMENT, r, t)
+                self._w.write(TOPIC_RECRUITMENT, r, t, jsonable=True)
             self._w.flush(fsync=True)
         except OSError as exc:
             raise OSError(exc.errno, exc.strerror, str(self.path)) from None

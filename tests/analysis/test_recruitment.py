@@ -506,3 +506,30 @@ def test_bad_arguments_raise_value_error():
         recruitment_metrics(tr, c0_nominal=C0_NOM, f_max_N=F_MAX, hold_window=(1, 2, 3))
     with pytest.raises(ValueError, match="f_max_N"):
         recruitment_metrics(tr, c0_nominal=C0_NOM, f_max_N=0.0)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.sampled_from([-1.5, 0.0, 0.25, 2.0, 7.0, math.inf]), min_size=1, max_size=12))
+def test_ranks2_is_twice_scipy_average_ranks(values):
+    """The written-out twice-average-ranks equal 2 x scipy.stats.rankdata (ties, inf)."""
+    from neuroevo.analysis.recruitment import _ranks2
+    x = np.asarray(values)
+    got = _ranks2(x)
+    assert got.dtype == np.int64
+    np.testing.assert_array_equal(got, np.rint(2.0 * stats.rankdata(x, method="average")).astype(np.int64))
+
+
+def test_ranks2_by_hand():
+    """[3, 1, 3, 2] -> ranks 3.5, 1, 3.5, 2 -> twice: 7, 2, 7, 4 (a hand computation)."""
+    from neuroevo.analysis.recruitment import _ranks2
+    np.testing.assert_array_equal(_ranks2(np.array([3.0, 1.0, 3.0, 2.0])), [7, 2, 7, 4])
+
+
+def test_run_processes_do_not_import_scipy_stats():
+    """The per-generation recruitment log must not pull scipy.stats (0.6 s) into every run."""
+    import subprocess
+    import sys
+    code = ("import sys, neuroevo.runs.recruitment_log, neuroevo.runs.run; "
+            "print('scipy.stats' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"

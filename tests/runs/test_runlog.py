@@ -8,6 +8,7 @@ import subprocess
 import sys
 import textwrap
 
+import math
 import numpy as np
 import pytest
 
@@ -226,3 +227,31 @@ def test_bad_messages_are_refused(tmp_path):
     w.close()
     assert read_generations(tmp_path) == []
     assert read_config(tmp_path) == CONFIG
+
+
+def test_to_jsonable_array_fast_path_matches_the_element_walk():
+    """Arrays take a ``tolist`` fast path; the result must equal walking each element:
+    Python floats / ints / bools, and the non-finite strings where they occur."""
+    from neuroevo.runs.mcap_json import dumps, to_jsonable
+
+    def walk(a):  # the element-by-element definition, written independently
+        if isinstance(a, list):
+            return [walk(v) for v in a]
+        if isinstance(a, bool):
+            return a
+        if isinstance(a, int):
+            return a
+        if math.isnan(a):
+            return "NaN"
+        if math.isinf(a):
+            return "Infinity" if a > 0 else "-Infinity"
+        return float(a)
+
+    cases = [np.array([0.1, -2.5, 1e300]), np.array([[1.0, np.nan], [np.inf, -np.inf]]),
+             np.arange(5, dtype=np.int32), np.array([True, False]), np.float64(3.25) * np.ones(()),
+             np.array([], dtype=np.float64)]
+    for a in cases:
+        got = to_jsonable(a)
+        assert got == walk(a.tolist())
+        assert json.dumps(got) == json.dumps(walk(a.tolist()))  # 1 and 1.0 print differently
+        assert dumps({"a": a}) == dumps(to_jsonable({"a": a}), jsonable=True)
