@@ -20,6 +20,21 @@ the contents of ``DIR/study.json``::
      "checks": {"gen0_rho": {"muscle1": {"median", "ci95", "n", "wilcoxon_p", "centred"},
                              "muscle2": {...}}}}
 
+With ``permutations: K`` in the study file (Dideriksen et al.'s test, off by
+default) the report also has ``"permutations": K`` at the top and, per
+condition, ``"permutations": {"k", "n", "p": {"median", "ci95"}, "beats":
+{"value", "ci95", "k", "n"}, "random_delta": {"median", "ci95"},
+"size_order_delta": {"median", "ci95"}, "size_order_better": {"value", "ci95",
+"k", "n"}}``: over the condition's runs, the median of each run's one-sided
+permutation p (``neuroevo.study.run.permutation_summary``: (1 + the number of
+random reassignments costing no more than the evolved assignment) / (K + 1)),
+the share of runs whose evolved assignment beats the random ones (p <= 0.05)
+with a Wilson 95 % interval, the median of each run's median (random cost -
+evolved cost) and of (size-ordered cost - evolved cost) on the run's task, and
+the share of runs where the size-ordered reassignment costs less than the
+evolved one.  Without it these keys are absent (study.json, .csv and .md are
+then as before).
+
 Definitions (``neuroevo.study.stats``): medians with a 95 % percentile-
 bootstrap CI over seeds (fixed seed); ``wilcoxon_p``: two-sided one-sample
 Wilcoxon signed-rank test against 0 (rho) or 0.5 (concordance: the
@@ -198,7 +213,31 @@ def build_report(out) -> dict:
     checks["random_rho"] = _random_check(pathlib.Path(out))
     res["checks"] = checks
     res["baselines"] = _baseline_rows(pathlib.Path(out), rs)
+    k = int(getattr(rs.study, "permutations", 0) or 0)
+    if k:
+        res["permutations"] = k
+        for c in conds:
+            res["conditions"][c]["permutations"] = _permutation_block(by[c])
     return res
+
+
+def _perm(r: dict) -> Optional[dict]:
+    """A run's ``permutation_summary`` (None: not measured)."""
+    p = (r.get("final") or {}).get("permutations")
+    return p if isinstance(p, dict) else None
+
+
+def _permutation_block(rr: list) -> dict:
+    """Dideriksen et al.'s test over a condition's runs (module docstring)."""
+    perms = [p for p in (_perm(r) for r in rr) if p is not None]
+    n = len(perms)
+    return {"k": perms[0]["k"] if perms else None, "n": n,
+            "p": _summ([p["p"] for p in perms]),
+            "beats": st.wilson(sum(1 for p in perms if p["beats"]), n),
+            "random_delta": _summ([p["random_delta_median"] for p in perms]),
+            "size_order_delta": _summ([p["size_order_delta"] for p in perms]),
+            "size_order_better": st.wilson(sum(1 for p in perms if p["size_order_cost"]
+                                               < p["original_cost"]), n)}
 
 
 def _part(final: Optional[dict], part: str) -> Optional[dict]:
@@ -302,6 +341,31 @@ def _type_table(rep: dict, m: str, part: str) -> list[str]:
     return L
 
 
+def _permutation_table(rep: dict) -> list[str]:
+    L = [f"## Does the evolved assignment matter? (Dideriksen et al.'s test, K = "
+         f"{rep['permutations']})", "",
+         "Each run's best re-evaluated on its own task with its motoneurons reassigned to the "
+         "units within each muscle: K times at random and once in size order. p: one-sided "
+         "permutation p of the evolved assignment against the random ones, (1 + random "
+         "costing <= evolved) / (K + 1); beats: runs with p <= 0.05 (Wilson 95 %); deltas: "
+         "cost - evolved cost (positive: worse than the evolved assignment).", "",
+         "| condition | n | median p | beats | median random delta | size-order delta "
+         "| size order better |", "|---|---|---|---|---|---|---|"]
+    for c, e in rep["conditions"].items():
+        pm = e.get("permutations") or {}
+        if not pm:
+            continue
+        b, so = pm["beats"], pm["size_order_better"]
+
+        def share(w):
+            return f"{w['k']}/{w['n']} [{_fmt(w['ci95'][0], 2)}, {_fmt(w['ci95'][1], 2)}]"
+
+        L.append(f"| {c} | {pm['n']} | {_mci(pm['p'])} | {share(b)} "
+                 f"| {_mci(pm['random_delta'], 4)} | {_mci(pm['size_order_delta'], 4)} "
+                 f"| {share(so)} |")
+    return L + [""]
+
+
 def _star(e: dict) -> str:
     """`` *`` when the Holm-corrected Mann-Whitney p against the reference is < 0.05."""
     p = e.get("p_vs_reference")
@@ -340,6 +404,8 @@ def format_markdown(rep: dict) -> str:
                      f"| {_fmt(b['muscle1']['rho_null_975'])} | {_fmt(b['muscle1']['concordance'])} "
                      f"| {_fmt(b['muscle2']['rho'])} | {_fmt(b['muscle2']['concordance'])} |")
         L.append("")
+    if rep.get("permutations"):
+        L += _permutation_table(rep)
     L += ["## Check: generation 0's rho centres on 0", ""]
     for m, g in rep["checks"]["gen0_rho"].items():
         L.append(f"- {m}, generation 0's bests: median {_fmt(g['median'])} [{_fmt(g['ci95'][0])}, "
@@ -360,8 +426,9 @@ def format_markdown(rep: dict) -> str:
     return "\n".join(L)
 
 
-def _csv_text(rows: list[dict]) -> str:
-    """One row per run: cost and terms, then per part (probe, task) and muscle the figures."""
+def _csv_text(rows: list[dict], permutations: int = 0) -> str:
+    """One row per run: cost and terms, then per part (probe, task) and muscle the figures;
+    with ``permutations`` K > 0 also each run's Dideriksen test (``perm_*``)."""
     cols = ["condition", "seed", "generation", "cost", "probe_cost"]
     terms = sorted({t for r in rows for t in (r["terms"] or {})})
     cols += [f"term_{t}" for t in terms]
@@ -370,6 +437,10 @@ def _csv_text(rows: list[dict]) -> str:
         for m in MUSCLES:
             cols += [f"{part}_{m}_{p}" for p in per]
     cols += [f"gen0_{m}_rho" for m in MUSCLES]
+    perm_cols = ("p", "beats", "original_cost", "random_cost_median", "random_delta_median",
+                 "size_order_cost", "size_order_delta")
+    if permutations:
+        cols += [f"perm_{k}" for k in perm_cols]
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(cols)
@@ -388,6 +459,10 @@ def _csv_text(rows: list[dict]) -> str:
                 row.append(int(_ordered(f, m)) if f else "")
                 row += [num(_get(f, m, key, sub)) for _, key, sub in EXTRA_METRICS]
         row += [num(_get(r["gen0"], m, "rho")) for m in MUSCLES]
+        if permutations:
+            pm = _perm(r)
+            row += ["" if pm is None else (int(pm[k]) if k == "beats" else num(pm[k]))
+                    for k in perm_cols]
         w.writerow(row)
     return buf.getvalue()
 
@@ -513,7 +588,8 @@ def write_report(out, plots: bool = True) -> dict:
     rs, _, rows, _ = collect_runs(out)
     atomic_write_bytes(out / "study.json",
                        (json.dumps(rep, indent=1, allow_nan=False) + "\n").encode())
-    atomic_write_bytes(out / "study.csv", _csv_text(rows).encode())
+    atomic_write_bytes(out / "study.csv",
+                       _csv_text(rows, int(getattr(rs.study, "permutations", 0) or 0)).encode())
     atomic_write_bytes(out / "study.md", format_markdown(rep).encode())
     if plots and rows:
         _plots(out, rep, rows, rs)

@@ -7,7 +7,9 @@ A study folder ``DIR``::
     study.yaml              a copy of the study file as given
     runs/<condition>/seed_<s>/   ordinary run folders (``neuroevo resume`` continues one)
     analysis/<condition>/seed_<s>.json   the run's final best cost and its recruitment
-                            metrics on the probe (final best and generation 0's best)
+                            metrics on the probe (final best and generation 0's best);
+                            with ``permutations: K``, Dideriksen et al.'s test of the
+                            final best (:func:`permutation_summary`)
     baselines/<name>.json   the baseline genomes, analysis/baselines/<name>.json their metrics
     timings.json            wall times of each `study run` / `study resume` (not results)
     study.json, study.csv, study.md, plots/   the report (``neuroevo.study.report``)
@@ -28,11 +30,17 @@ Where the runs go:
 - locally (default): one after another in this process, each on the local
   backend (``threads``: numba threads, None = all cores);
 - on Dask (``dask={"workers": N}`` starts a ``LocalCluster`` of N single-
-  threaded worker processes; ``dask={"scheduler": ADDR}`` connects to one):
-  one task per run, each run local inside its worker with that worker's
-  threads; a worker runs one run at a time (a process-wide lock).  A worker
+  threaded worker processes, forked from a forkserver that has imported what a
+  worker needs once, ``neuroevo.study.worker_preload``; ``dask={"scheduler":
+  ADDR}`` connects to one): one task per run, each run local inside its worker
+  with that worker's threads; a worker runs one run at a time (a process-wide
+  lock).  The side jobs (baselines, the random sample) are one task of low
+  priority, taken by the first worker with no run left to start.  A worker
   that dies mid-run: the scheduler sends the task again and it resumes the
   run folder from its newest checkpoint.
+
+With ``permutations: K`` in the study file every run's analysis also holds
+Dideriksen et al.'s test of its final best (:func:`permutation_summary`).
 """
 from __future__ import annotations
 
@@ -50,7 +58,8 @@ from core.errors import UserError
 from neuroevo.study.schema import ResolvedStudy, load_study, study_hash
 
 __all__ = ["run_study", "resume_study", "execute_job", "default_analyzer", "load_resolved",
-           "run_folder", "analysis_file", "STUDY_RESOLVED", "StudyResult"]
+           "run_folder", "analysis_file", "STUDY_RESOLVED", "StudyResult", "permutation_summary",
+           "PERMUTATION_ALPHA", "WORKER_PRELOAD"]
 
 STUDY_RESOLVED = "study.resolved.json"
 STUDY_COPY = "study.yaml"
@@ -124,7 +133,42 @@ def _trim(result: Optional[dict]) -> Optional[dict]:
     g = result.get("genome") or {}
     out["genome"] = {k: g[k] for k in ("source", "generation", "index", "genes_sha256", "n_genes",
                                        "encoding") if k in g}    # no paths: folders move
+    if result.get("permutations"):          # only with the test on: files stay as they were
+        out["permutations"] = permutation_summary(result["permutations"])
     return json.loads(json.dumps(out, default=_jsonable))
+
+
+#: a run's evolved assignment "beats" the random reassignments when its p is at most this
+PERMUTATION_ALPHA = 0.05
+
+
+def permutation_summary(perm: dict) -> dict:
+    """The study's figures of Dideriksen et al.'s test (``analyze_genome(...,
+    permutations=K)["permutations"]``: costs on the run's task, lower is better)::
+
+        {"k", "seed", "thresholds_from", "original_cost",
+         "size_order_cost", "size_order_delta",     # the size-ordered reassignment
+         "random_costs": [K], "random_cost_median", "random_delta_median",
+         "n_random_at_or_below",                    # random reassignments costing <= the original
+         "p",          # (1 + n_random_at_or_below) / (K + 1): one-sided permutation p that the
+                       # evolved assignment is better than a random one (1 when none is better)
+         "beats"}      # p <= PERMUTATION_ALPHA (possible only with K >= 19)
+
+    ``p`` counts ties as not better (a permutation that leaves the genome as it was, e.g.
+    among identical motoneurons, costs the same bits), so it is 1 when every
+    reassignment costs the same as the original."""
+    orig = float(perm["original_cost"])
+    rc = [float(r["cost"]) for r in perm["random"]]
+    k = len(rc)
+    n_le = sum(1 for c in rc if c <= orig)
+    p = (1 + n_le) / (k + 1)
+    so = perm["size_order"]
+    return {"k": k, "seed": int(perm["seed"]), "thresholds_from": perm["thresholds_from"],
+            "original_cost": orig, "size_order_cost": float(so["cost"]),
+            "size_order_delta": float(so["delta"]), "random_costs": rc,
+            "random_cost_median": float(perm["random_cost_median"]),
+            "random_delta_median": float(perm["random_delta_median"]),
+            "n_random_at_or_below": n_le, "p": p, "beats": bool(p <= PERMUTATION_ALPHA)}
 
 
 def _jsonable(x):
@@ -195,13 +239,16 @@ def _series(records: list, probe: Optional[str]) -> Optional[dict]:
     return {"generation": gens, **rho} if gens else None
 
 
-def default_analyzer(run_dir, probe: Optional[str]) -> Optional[dict]:
+def default_analyzer(run_dir, probe: Optional[str], permutations: int = 0) -> Optional[dict]:
     """``{"final", "gen0", "series"}`` of a finished run folder.
 
     ``final``: ``neuroevo.analysis.analyze.analyze_genome`` of the run's best genome
     (the newest checkpoint's hall-of-fame best, on the task episodes of the generation
     that first logged it, with its index: what ``analyze_run(run_dir)`` measures) on
-    ``probe`` (None: on the run's own task episodes only), trimmed (:func:`_trim`).
+    ``probe`` (None: on the run's own task episodes only), trimmed (:func:`_trim`);
+    ``permutations`` K > 0 adds Dideriksen et al.'s test (``analyze_genome(...,
+    permutations=K, seed=the run's seed)``: the K reassigned genomes evaluated as one
+    population; :func:`permutation_summary`).
     ``gen0``: generation 0's best, from the run log's recruitment record of generation
     0 (the same metrics, computed during the run: ``neuroevo.analysis.genlog``), or
     analysed here when the log has none.  ``series``: rho of every generation's best
@@ -223,6 +270,7 @@ def default_analyzer(run_dir, probe: Optional[str]) -> Optional[dict]:
             gen, index = int(r["generation"]), int(r.get("index", 0))
             break
     final = _trim(analyze_genome(cfg, best, probe=probe, generation=gen, index=index,
+                                 permutations=int(permutations), seed=int(cfg.seed),
                                  source={"source": "checkpoint"}))
     rec0 = next((r for r in records if int(r["generation"]) == 0), None)
     gen0 = _from_record(rec0, probe) if rec0 is not None else None
@@ -315,6 +363,12 @@ def _timed(fn, *args):
     return r, time.perf_counter() - t0
 
 
+def _timed_all(calls: list) -> list:
+    """``[(result, seconds)]`` of every ``(fn, args)`` of ``calls``, one after another: all
+    the side jobs of a study as one task (one worker, one scheduling round trip)."""
+    return [_timed(fn, *args) for fn, args in calls]
+
+
 def run_side_jobs(out, rs: ResolvedStudy) -> float:
     """Run the missing side jobs here, one after another; returns their seconds."""
     total = 0.0
@@ -385,7 +439,7 @@ def execute_job(job: dict, analyzer: Optional[Callable] = None) -> dict:
     """Run (or resume, or leave alone) one run folder of a study, then analyse it once.
 
     ``job``: ``{"run_dir", "analysis_file", "config" (resolved experiment dict), "probe",
-    "condition", "seed", "threads"}``.  Returns ``{"condition", "seed", "status"
+    "permutations" (optional, 0: off), "condition", "seed", "threads"}``.  Returns ``{"condition", "seed", "status"
     ("ran" | "resumed" | "done"), "run_s", "analysis_s"}``."""
     from neuroevo.config import config_hash, validate_dict
     from neuroevo.runs.run import inspect_run, load_run_config, resume_run, start_run
@@ -423,14 +477,17 @@ def execute_job(job: dict, analyzer: Optional[Callable] = None) -> dict:
                 old = json.loads(afile.read_text(encoding="utf-8"))
             except (OSError, json.JSONDecodeError):
                 old = None
+        perms = int(job.get("permutations") or 0)
         if not (old and old.get("best_genome_sha256") == info["best_genome_sha256"]
-                and old.get("generation") == info["generation"] and old.get("probe") == job["probe"]):
-            rec = analyzer(run_dir, job["probe"])
+                and old.get("generation") == info["generation"] and old.get("probe") == job["probe"]
+                and int(old.get("permutations") or 0) == perms):
+            rec = analyzer(run_dir, job["probe"], **({"permutations": perms} if perms else {}))
             _atomic_json(afile, {
                 "condition": job["condition"], "seed": int(job["seed"]),
                 "generation": info["generation"], "best_fitness": info["best_fitness"],
                 "best_terms": info["best_terms"], "best_genome_sha256": info["best_genome_sha256"],
                 "evaluations": info["evaluations"], "probe": job["probe"],
+                **({"permutations": perms} if perms else {}),
                 "analysis": rec})
         t2 = time.perf_counter()
     return {"condition": job["condition"], "seed": int(job["seed"]), "status": status,
@@ -535,7 +592,8 @@ def _jobs(out: pathlib.Path, rs: ResolvedStudy, threads: Optional[int]) -> list[
             d = rs.run_dict(c, seed)
             jobs.append({"run_dir": str(run_folder(out, c, seed).resolve()),
                          "analysis_file": str(analysis_file(out, c, seed).resolve()),
-                         "config": d, "probe": rs.study.probe, "condition": c,
+                         "config": d, "probe": rs.study.probe,
+                         "permutations": int(rs.study.permutations), "condition": c,
                          "seed": int(seed), "threads": threads})
     return jobs
 
@@ -566,9 +624,33 @@ def _run_local(jobs, bar, analyzer, side, out, rs) -> tuple[list[dict], float]:
     return res, side_s
 
 
-def _run_dask(jobs, bar, dask: dict, analyzer, side, out, rs) -> tuple[list[dict], float, float]:
+#: the forkserver's preload: the modules every study worker needs, imported once there
+#: (``neuroevo.study.worker_preload``) instead of in each worker on its first task
+WORKER_PRELOAD = ("neuroevo.study.worker_preload",)
+
+
+def _local_cluster(n: int):
+    """A ``LocalCluster`` of ``n`` single-threaded worker processes, forked from a
+    forkserver that has imported :data:`WORKER_PRELOAD` once (a spawned worker imports
+    everything itself, about 2 s each on its first task).  The forkserver process is clean
+    (it runs no thread and no kernel), so forking from it is safe; it serves every
+    cluster this process starts.  Results do not depend on it (each run is
+    deterministic in its seed)."""
     import logging
-    from distributed import Client, LocalCluster, as_completed
+    import multiprocessing
+    import dask
+    from distributed import LocalCluster
+    from distributed import utils as dutils
+    ctx = multiprocessing.get_context("forkserver")
+    with dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"}):
+        dutils.get_mp_context()                 # distributed's own preload list, set once ...
+        ctx.set_forkserver_preload(list(WORKER_PRELOAD))    # ... replaced by ours
+        return LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                            dashboard_address=":0", silence_logs=logging.CRITICAL)
+
+
+def _run_dask(jobs, bar, dask: dict, analyzer, side, out, rs) -> tuple[list[dict], float, float]:
+    from distributed import Client, as_completed
     t0 = time.perf_counter()
     cluster = None
     sched = dask.get("scheduler")
@@ -583,36 +665,36 @@ def _run_dask(jobs, bar, dask: dict, analyzer, side, out, rs) -> tuple[list[dict
         n = int(dask.get("workers") or max(1, os.cpu_count() or 1))
         if n < 1:
             raise UserError(f"--workers: expected an integer >= 1, got {n}")
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=":0", silence_logs=logging.CRITICAL)
+        cluster = _local_cluster(n)
         client = Client(cluster, set_as_default=False)
     start_s = time.perf_counter() - t0
     res = []
     side_s = 0.0
     try:
-        # the small side jobs first (baselines, random sample): a worker takes one before
-        # its first run, so they are done long before the last run
+        # the side jobs (baselines, random sample) as one task of low priority: a worker
+        # takes it when no run is waiting, i.e. in the tail of the study, where the other
+        # workers are still busy with their last runs (with one worker: after the runs)
         sj = side_jobs(out, rs) if side else []
-        sfuts = [client.submit(_timed, fn, *args, pure=False, retries=1,
-                               key=f"study-side-{i}-{uuid.uuid4().hex[:8]}")
-                 for i, (fn, args, _w) in enumerate(sj)]
-        writers = {f.key: w for f, (_fn, _a, w) in zip(sfuts, sj)}
+        sfut = (client.submit(_timed_all, [(fn, args) for fn, args, _w in sj], pure=False,
+                              retries=1, priority=-1, key=f"study-side-{uuid.uuid4().hex[:8]}")
+                if sj else None)
         futs = [client.submit(execute_job, job, analyzer, pure=False, retries=1,
                               key=f"study-{job['condition']}-seed{job['seed']}-{uuid.uuid4().hex[:8]}")
                 for job in jobs]
         try:
-            for fut in as_completed(sfuts + futs, loop=client.loop):
-                if fut.key in writers:
-                    r, dt = fut.result()
-                    writers[fut.key](r)
-                    side_s += dt
+            for fut in as_completed(([sfut] if sfut is not None else []) + futs,
+                                    loop=client.loop):
+                if fut is sfut:
+                    for (r, dt), (_fn, _a, write) in zip(fut.result(), sj):
+                        write(r)
+                        side_s += dt
                     continue
                 r = fut.result()
                 res.append(r)
                 bar.set_postfix_str(f"{r['condition']} seed {r['seed']}: {r['status']}")
                 bar.update(1)
         finally:
-            for f in sfuts + futs:
+            for f in ([sfut] if sfut is not None else []) + futs:
                 f.cancel()
     finally:
         client.close()
@@ -681,7 +763,7 @@ def run_study(study_path, out, *, dask: Optional[dict] = None, threads: Optional
 
     ``dask``: None (local, one run after another), ``{"workers": N}`` or
     ``{"scheduler": "tcp://HOST:PORT"}``.  ``threads``: numba threads of each
-    local run (None: all cores).  ``analyzer(run_dir, probe) -> dict | None``
+    local run (None: all cores).  ``analyzer(run_dir, probe[, permutations=K]) -> dict | None``
     replaces :func:`default_analyzer` (tests)."""
     t_start = time.perf_counter()
     rs = load_study(study_path)             # every condition validated here, before any run

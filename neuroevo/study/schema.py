@@ -14,6 +14,8 @@ A study YAML (strict: unknown keys refused; JSON Schema in
     probe: ramp                  # the analyze probe every run's best is measured on
                                  # (null: each run's own task episodes)
     baselines: [size-principle]  # baseline names or genome files (relative to this file)
+    permutations: 20             # Dideriksen et al.'s test per run: K random motoneuron
+                                 # reassignments of each run's best (0: off, the default)
 
 Each run of the study is the base experiment with the condition's overrides
 applied (``neuroevo.config.apply_overrides``, as ``--set`` does) and
@@ -40,9 +42,11 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from core.errors import UserError
 
 __all__ = ["StudyConfig", "ResolvedStudy", "load_study", "parse_study", "study_json_schema",
-           "study_hash", "FORBIDDEN_CONDITION_KEYS", "DEFAULT_PROBE"]
+           "study_hash", "FORBIDDEN_CONDITION_KEYS", "DEFAULT_PROBE", "MAX_PERMUTATIONS"]
 
 DEFAULT_PROBE = "ramp"
+#: the most random reassignments a study may ask of each run
+MAX_PERMUTATIONS = 10000
 #: top-level experiment keys a condition may not override, and why
 FORBIDDEN_CONDITION_KEYS = {
     "seed": "set by the study's seeds",
@@ -77,6 +81,13 @@ class StudyConfig(BaseModel):
     baselines: list[str] = Field(default_factory=list, description="baseline controller "
                                  "names (e.g. size-principle) or genome files relative to "
                                  "the study file, measured on the same probe")
+    permutations: int = Field(0, ge=0, le=MAX_PERMUTATIONS, strict=True,
+                              description="Dideriksen et al.'s (2013) functional-advantage "
+                              "test of every run's best genome: K random reassignments of its "
+                              "motoneurons to the motor units within each muscle (and one in "
+                              "size order), re-evaluated on the run's task (neuroevo analyze "
+                              "--permutations K); 0: off. A one-sided p below 0.05 needs "
+                              "K >= 19")
 
 
 def study_json_schema() -> dict:
@@ -134,7 +145,7 @@ class ResolvedStudy:
 def study_hash(resolved: "ResolvedStudy | dict") -> str:
     """sha256 of what decides a study's results: every condition's resolved experiment
     (without output, backend, checkpoint, name, description), the seeds, reference,
-    probe and baselines (files by content)."""
+    probe, baselines (files by content) and, when not 0, permutations."""
     d = resolved.to_dict() if isinstance(resolved, ResolvedStudy) else resolved
     neutral = {"output", "backend", "checkpoint", "name", "description"}
     exps = {c: {k: v for k, v in e.items() if k not in neutral}
@@ -143,6 +154,8 @@ def study_hash(resolved: "ResolvedStudy | dict") -> str:
     payload = {"experiments": exps, "seeds": st["seeds"], "reference": st["reference"],
                "probe": st["probe"],
                "baselines": {n: b.get("sha256", b["ref"]) for n, b in d["baselines"].items()}}
+    if st.get("permutations"):              # only when on: a study without it keeps its hash
+        payload["permutations"] = int(st["permutations"])
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
 
 
@@ -184,6 +197,13 @@ def _model_error(exc: ValidationError, source: str, root) -> UserError:
         what = "missing required key"
     elif t in ("int_type", "int_parsing", "int_from_float"):
         what = f"expected an integer, got {e.get('input')!r}"
+        if loc and loc[0] == "permutations":
+            what = (f"expected an integer from 0 (off) to {MAX_PERMUTATIONS}, "
+                    f"got {e.get('input')!r}")
+    elif t in ("greater_than_equal", "less_than_equal"):
+        lim = (e.get("ctx") or {}).get("ge", (e.get("ctx") or {}).get("le"))
+        what = (f"expected an integer {'>=' if t == 'greater_than_equal' else '<='} {lim}, "
+                f"got {e.get('input')!r}")
     elif t in ("dict_type",):
         what = f"expected a mapping, got {e.get('input')!r}"
     elif t in ("list_type",):
