@@ -129,9 +129,10 @@ def _summ(values, mu: Optional[float] = None) -> dict:
     return out
 
 
-def build_report(out) -> dict:
-    """The ``study.json`` dict of a study folder (module docstring)."""
-    rs, h, rows, missing = collect_runs(out)
+def build_report(out, collected: Optional[tuple] = None) -> dict:
+    """The ``study.json`` dict of a study folder (module docstring); ``collected``: what
+    :func:`collect_runs` returned for it, if already read."""
+    rs, h, rows, missing = collected if collected is not None else collect_runs(out)
     conds = rs.conditions
     ref = rs.study.reference
     by = {c: [r for r in rows if r["condition"] == c] for c in conds}
@@ -584,8 +585,9 @@ def write_report(out, plots: bool = True) -> dict:
     """Build the report of the study folder ``out`` and write study.json/.csv/.md and plots."""
     from neuroevo.runs.checkpoint import atomic_write_bytes
     out = pathlib.Path(out)
-    rep = build_report(out)
-    rs, _, rows, _ = collect_runs(out)
+    collected = collect_runs(out)               # every analysis file read once
+    rep = build_report(out, collected)
+    rs, _, rows, _ = collected
     atomic_write_bytes(out / "study.json",
                        (json.dumps(rep, indent=1, allow_nan=False) + "\n").encode())
     atomic_write_bytes(out / "study.csv",

@@ -14,7 +14,9 @@ warns or raises on degenerate data (n < 2, all values equal).
   values), and then gives NaN.
 - :func:`wilcoxon_p`: one-sample two-sided Wilcoxon signed-rank test of the
   values against ``mu`` (``scipy.stats.wilcoxon``, zeros dropped, exact
-  distribution where scipy uses it).
+  distribution where scipy uses it; for tied samples of up to 13 values, where
+  scipy runs an exact permutation test one resample at a time, the same test
+  vectorised: the same p, 25x faster).
 - :func:`mannwhitney_p`: two-sided Mann-Whitney U test of two samples
   (``scipy.stats.mannwhitneyu``, ``method="auto"``: exact for small samples
   without ties).
@@ -81,6 +83,8 @@ def wilcoxon_p(values: Iterable, mu: float = 0.0) -> Optional[float]:
     d = d[d != 0.0]
     if d.size == 0:
         return None
+    if 1 < d.size <= _PERMUTATION_MAX_N and np.unique(np.abs(d)).size < d.size:
+        return _f(_wilcoxon_ties_p(d))
     from scipy.stats import wilcoxon
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -89,6 +93,36 @@ def wilcoxon_p(values: Iterable, mu: float = 0.0) -> Optional[float]:
         except ValueError:
             return None
     return _f(p)
+
+
+#: up to this size, ``scipy.stats.wilcoxon(method="auto")`` answers a sample with ties
+#: by an exact permutation test over all 2**n sign changes
+_PERMUTATION_MAX_N = 13
+
+
+def _r_plus(d: np.ndarray, axis: int = -1) -> np.ndarray:
+    """Wilcoxon's statistic ``r_plus`` along ``axis``: the sum of the ranks of ``|d|``
+    (ties averaged) where ``d > 0``.  The ranks are multiples of 1/2 and their sums are
+    exact in float64, so the values do not depend on how they are added."""
+    from scipy.stats import rankdata
+    d = np.moveaxis(np.asarray(d, dtype=np.float64), axis, -1)
+    r = rankdata(np.abs(d), method="average", axis=-1)
+    return np.sum((d > 0).astype(np.float64) * r, axis=-1)
+
+
+def _wilcoxon_ties_p(d: np.ndarray) -> float:
+    """The two-sided p of ``scipy.stats.wilcoxon(d)`` for a sample with tied ``|d|``,
+    no zeros and at most :data:`_PERMUTATION_MAX_N` values: scipy then runs
+    ``permutation_test`` (sign changes, exact) with a statistic it evaluates one
+    resample at a time (25 ms for n = 8); here the same test with the statistic
+    vectorised (1 ms), the same null values, hence the same p (checked against
+    ``scipy.stats.wilcoxon`` in ``tests/study/test_stats.py``)."""
+    from scipy.stats import permutation_test
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = permutation_test((d,), _r_plus, vectorized=True, permutation_type="samples",
+                               alternative="two-sided", axis=-1)
+    return float(res.pvalue)
 
 
 def mannwhitney_p(a: Iterable, b: Iterable) -> Optional[float]:

@@ -105,3 +105,26 @@ def test_median_ci_width_matches_asymptotics():
     lo, hi = st.median_ci(x)["ci95"]
     assert 49.5 - 7.1 - 2.5 < lo < 49.5 - 7.1 + 2.5
     assert 49.5 + 7.1 - 2.5 < hi < 49.5 + 7.1 + 2.5
+
+
+def test_wilcoxon_ties_fast_path_same_bits_as_scipy():
+    """Tied samples (the recruitment metrics' usual case: rho of one late unit) take the
+    vectorised permutation test; its p is scipy.stats.wilcoxon's to the bit."""
+    from scipy import stats as sps
+    from neuroevo.study.stats import _wilcoxon_ties_p
+    rng = np.random.default_rng(7)
+    levels = np.array([-0.79, -0.43, -0.29, -0.12, 0.38, 0.67, 0.2, 0.05])
+    n_fast = 0
+    for trial in range(60):
+        n = 13 if trial < 2 else int(rng.integers(2, 11))
+        x = rng.choice(levels[: int(rng.integers(2, levels.size + 1))], size=n)
+        if trial % 3 == 0:
+            x = np.concatenate([x, -x[:2]])[:13]          # +-a pairs: ties of |d|
+        d = x[x != 0.0]
+        want = sps.wilcoxon(d, alternative="two-sided").pvalue
+        got = st.wilcoxon_p(list(x), 0.0)
+        assert np.float64(got).tobytes() == np.float64(want).tobytes(), (x, got, want)
+        if np.unique(np.abs(d)).size < d.size:
+            n_fast += 1
+            assert np.float64(_wilcoxon_ties_p(d)).tobytes() == np.float64(want).tobytes()
+    assert n_fast > 40
