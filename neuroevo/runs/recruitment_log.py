@@ -125,11 +125,13 @@ def traced_episodes(genes: np.ndarray, encoding, task, plant_params, seed: int, 
                     index: int, episodes=None) -> list[dict]:
     """Normalised episode traces (``episode_trace``) of one genome ``(n_genes,)`` on
     ``task``'s episodes of ``generation`` as global individual ``index``: one
-    recorded kernel call (the same arithmetic as ``neuroevo.evaluate``).
+    recorded kernel call (the same arithmetic and kernel as ``neuroevo.evaluate``: the
+    lockstep kernel unless ``NEUROEVO_KERNEL`` says otherwise; both record the same bits).
     ``episodes``: those episodes if already made (``task.make_episodes``)."""
-    from neuroevo.sim.closed_loop import run_closed_loop
     from neuroevo.sim.episode_trace import episode_trace
-    from neuroevo.sim.evaluate import _noise, task_plant, trace_dict
+    from neuroevo.sim.evaluate import _noise, kernel_function, task_plant, trace_dict
+
+    run_closed_loop = kernel_function()
 
     params = task_plant(task, plant_params)
     ep = episodes if episodes is not None else _make_episodes(task, params, seed, generation)

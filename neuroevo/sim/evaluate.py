@@ -195,8 +195,11 @@ def trace_dict(trace_rows: np.ndarray, n_mu: int, n_sens: int, n_in: int, dt: fl
 KERNELS = ("lockstep", "pair")
 
 
-def kernel_function(name: str):
-    """The ``run_closed_loop``-compatible function of kernel ``name`` (one of :data:`KERNELS`)."""
+def kernel_function(name: str | None = None):
+    """The ``run_closed_loop``-compatible function of kernel ``name`` (one of :data:`KERNELS`);
+    None: the environment variable ``NEUROEVO_KERNEL`` if set, else ``"lockstep"``."""
+    if name is None:
+        name = os.environ.get("NEUROEVO_KERNEL", "lockstep")
     if name == "lockstep":
         from neuroevo.sim.lockstep import run_lockstep
 
@@ -236,8 +239,6 @@ def evaluate(genomes, encoding, task, plant_params, seed: int, generation: int, 
     :class:`Metrics` with arrays ``(n_pop, n_episodes)`` (``spikes_per_mu``: ``(.., n_mu)``).
     Bad input raises :class:`core.errors.UserError`; diverging controllers never raise.
     """
-    if kernel is None:
-        kernel = os.environ.get("NEUROEVO_KERNEL", "lockstep")
     run_closed_loop = kernel_function(kernel)
     task = make_task(task)
     if noise_sigma is None:

@@ -129,3 +129,27 @@ def _jsonable(x):
     if isinstance(x, list):
         return [_jsonable(v) for v in x]
     return x
+
+
+def test_traced_episodes_same_bits_with_either_kernel(monkeypatch):
+    """The run log's traced episodes run on evaluate's kernel (lockstep by default); the
+    per-pair reference kernel records the same trace, bit for bit, on a noisy hold task."""
+    import genomes
+    from plant import PlantParams
+    from neuroevo.runs.recruitment_log import traced_episodes
+    from neuroevo.sim.tasks import HoldTask
+    enc = genomes.make_encoding("direct", n_inter=4)
+    g = enc.random_genomes(np.random.default_rng(3), 1)[0]
+    task = HoldTask(episodes=2, duration_s=0.5, settle_s=0.1, encoder_noise_sigma=0.1)
+    out = {}
+    for kern in ("lockstep", "pair"):
+        monkeypatch.setenv("NEUROEVO_KERNEL", kern)
+        out[kern] = traced_episodes(g, enc, task, PlantParams(), 4, 1, 2)
+    assert len(out["pair"]) == 2
+    for a, b in zip(out["lockstep"], out["pair"]):
+        assert a.keys() == b.keys()
+        for k in a:
+            if isinstance(a[k], np.ndarray):
+                assert np.array_equal(a[k], b[k], equal_nan=True), k
+            else:
+                assert a[k] == b[k], k
