@@ -439,11 +439,13 @@ def execute_job(job: dict, analyzer: Optional[Callable] = None) -> dict:
     """Run (or resume, or leave alone) one run folder of a study, then analyse it once.
 
     ``job``: ``{"run_dir", "analysis_file", "config" (resolved experiment dict), "probe",
-    "permutations" (optional, 0: off), "condition", "seed", "threads"}``.  Returns ``{"condition", "seed", "status"
-    ("ran" | "resumed" | "done"), "run_s", "analysis_s"}``."""
+    "permutations" (optional, 0: off), "condition", "seed", "threads"}``.  Returns
+    ``{"condition", "seed", "status" ("ran" | "resumed" | "done"), "run_s", "analysis_s",
+    "wall" ([begin, end] epoch seconds of the whole task), "pid"}``."""
     from neuroevo.config import config_hash, validate_dict
     from neuroevo.runs.run import inspect_run, load_run_config, resume_run, start_run
     analyzer = analyzer or default_analyzer
+    wall0 = time.time()
     run_dir = pathlib.Path(job["run_dir"])
     threads = job.get("threads")
     if threads is None:
@@ -491,7 +493,8 @@ def execute_job(job: dict, analyzer: Optional[Callable] = None) -> dict:
                 "analysis": rec})
         t2 = time.perf_counter()
     return {"condition": job["condition"], "seed": int(job["seed"]), "status": status,
-            "run_s": t1 - t0, "analysis_s": t2 - t1}
+            "run_s": t1 - t0, "analysis_s": t2 - t1, "wall": [wall0, time.time()],
+            "pid": os.getpid()}
 
 
 # ---------------------------------------------------------------------------
@@ -671,16 +674,17 @@ def _run_dask(jobs, bar, dask: dict, analyzer, side, out, rs) -> tuple[list[dict
     res = []
     side_s = 0.0
     try:
-        # the side jobs (baselines, random sample) as one task of low priority: a worker
-        # takes it when no run is waiting, i.e. in the tail of the study, where the other
-        # workers are still busy with their last runs (with one worker: after the runs)
+        futs = [client.submit(execute_job, job, analyzer, pure=False, retries=1,
+                              key=f"study-{job['condition']}-seed{job['seed']}-{uuid.uuid4().hex[:8]}")
+                for job in jobs]
+        # the side jobs (baselines, random sample) as one task, submitted after the runs
+        # and of lower priority: a worker takes it when no run is left to start, i.e. in
+        # the tail of the study, while the other workers finish their last runs (with one
+        # worker: after the runs)
         sj = side_jobs(out, rs) if side else []
         sfut = (client.submit(_timed_all, [(fn, args) for fn, args, _w in sj], pure=False,
                               retries=1, priority=-1, key=f"study-side-{uuid.uuid4().hex[:8]}")
                 if sj else None)
-        futs = [client.submit(execute_job, job, analyzer, pure=False, retries=1,
-                              key=f"study-{job['condition']}-seed{job['seed']}-{uuid.uuid4().hex[:8]}")
-                for job in jobs]
         try:
             for fut in as_completed(([sfut] if sfut is not None else []) + futs,
                                     loop=client.loop):
@@ -735,7 +739,8 @@ def _execute(out: pathlib.Path, rs: ResolvedStudy, command: str, t_start: float,
     # outside the runs: set-up, cluster start, the analysis of each run, the side jobs
     # (baselines, random sample; work on the workers counted per worker) and the report
     outside = t_setup + start_s + (ana_s + side_s) / max(1, workers) + t_report
-    started = time.strftime("%Y-%m-%dT%H:%M:%S", time.localtime(time.time() - total))
+    wall_start = time.time() - total
+    started = time.strftime("%Y-%m-%dT%H:%M:%S", time.localtime(wall_start))
     timing = {"command": command, "started": started,
               "total_s": total, "setup_s": t_setup, "cluster_start_s": start_s,
               "runs_span_s": t_runs, "runs_sum_s": run_s, "analysis_sum_s": ana_s,
@@ -743,7 +748,10 @@ def _execute(out: pathlib.Path, rs: ResolvedStudy, command: str, t_start: float,
               "already_done": done0, "outside_s": outside,
               "outside_share": outside / total if total > 0 else None,
               "runs": {f"{r['condition']}/seed_{r['seed']}": {
-                  "status": r["status"], "run_s": r["run_s"], "analysis_s": r["analysis_s"]}
+                  "status": r["status"], "run_s": r["run_s"], "analysis_s": r["analysis_s"],
+                  # when the task began and ended, from the study's start, and where
+                  "span_s": [w[0] - wall_start, w[1] - wall_start] if (w := r.get("wall")) else None,
+                  "process": r.get("pid")}
                   for r in results}}
     tpath = out / TIMINGS
     hist = []
