@@ -68,7 +68,8 @@ from typing import Any, Optional
 
 from neuroevo.study import stats as st
 
-__all__ = ["build_report", "write_report", "collect_runs", "EXTRA_METRICS", "format_markdown"]
+__all__ = ["build_report", "write_report", "write_plots", "collect_runs", "EXTRA_METRICS",
+           "format_markdown"]
 
 MUSCLES = ("muscle1", "muscle2")
 TYPES = ("S", "FR", "FF")
@@ -579,6 +580,19 @@ def _plots(out: pathlib.Path, rep: dict, rows: list[dict], rs) -> list[str]:
     plt.close(fig)
     written.append("plots/rho_over_generations.png")
     return written
+
+
+def write_plots(out) -> list[str]:
+    """The plots of the study folder ``out`` alone (what ``write_report`` draws; they need
+    the runs and the baselines, not the statistics: ``neuroevo.study.run`` draws them
+    beside the statistics on another Dask worker)."""
+    out = pathlib.Path(out)
+    rs, _, rows, _ = collect_runs(out)
+    if not rows:
+        return []
+    light = {"conditions": {c: None for c in rs.conditions},
+             "baselines": _baseline_rows(out, rs)}
+    return _plots(out, light, rows, rs)
 
 
 def write_report(out, plots: bool = True) -> dict:

@@ -632,6 +632,16 @@ def _run_local(jobs, bar, analyzer, side, out, rs) -> tuple[list[dict], float]:
 WORKER_PRELOAD = ("neuroevo.study.worker_preload",)
 
 
+def _start_forkserver() -> None:
+    """Start the forkserver of :func:`_local_cluster` now, if it is not running: it imports
+    :data:`WORKER_PRELOAD` in its own process (about 1.5 s) while this one validates the
+    study, instead of after.  Idempotent; the server ends with this process."""
+    import multiprocessing
+    from multiprocessing import forkserver
+    multiprocessing.get_context("forkserver").set_forkserver_preload(list(WORKER_PRELOAD))
+    forkserver.ensure_running()
+
+
 def _local_cluster(n: int):
     """A ``LocalCluster`` of ``n`` single-threaded worker processes, forked from a
     forkserver that has imported :data:`WORKER_PRELOAD` once (a spawned worker imports
@@ -648,11 +658,29 @@ def _local_cluster(n: int):
     with dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"}):
         dutils.get_mp_context()                 # distributed's own preload list, set once ...
         ctx.set_forkserver_preload(list(WORKER_PRELOAD))    # ... replaced by ours
+        _start_forkserver()                     # (a no-op when run_study started it)
         return LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                             dashboard_address=":0", silence_logs=logging.CRITICAL)
 
 
-def _run_dask(jobs, bar, dask: dict, analyzer, side, out, rs) -> tuple[list[dict], float, float]:
+def _report_on(client, out: pathlib.Path) -> dict:
+    """The report written by two tasks at once on the cluster's (idle, warm) workers: the
+    statistics and files (``write_report(out, plots=False)``) and the plots
+    (``neuroevo.study.report.write_plots``); the same files as ``write_report(out)``."""
+    from neuroevo.study.report import write_plots, write_report
+    files = client.submit(write_report, str(out), False, pure=False,
+                          key=f"study-report-{uuid.uuid4().hex[:8]}")
+    plots = client.submit(write_plots, str(out), pure=False,
+                          key=f"study-plots-{uuid.uuid4().hex[:8]}")
+    rep = files.result()
+    plots.result()
+    return rep
+
+
+def _run_dask(jobs, bar, dask: dict, analyzer, side, out, rs
+              ) -> tuple[list[dict], float, float, Optional[tuple[dict, float]]]:
+    """``(results, cluster start s, side jobs s, (report, report s) or None)``: with
+    ``side`` and a cluster of its own, the report is written on its workers."""
     from distributed import Client, as_completed
     t0 = time.perf_counter()
     cluster = None
@@ -700,11 +728,16 @@ def _run_dask(jobs, bar, dask: dict, analyzer, side, out, rs) -> tuple[list[dict
         finally:
             for f in ([sfut] if sfut is not None else []) + futs:
                 f.cancel()
+        report = None
+        if side and cluster is not None:    # workers on this machine, the folder theirs too
+            t1 = time.perf_counter()
+            rep = _report_on(client, out)
+            report = (rep, time.perf_counter() - t1)
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
-    return res, start_s, side_s
+    return res, start_s, side_s, report
 
 
 def _execute(out: pathlib.Path, rs: ResolvedStudy, command: str, t_start: float, *,
@@ -718,20 +751,26 @@ def _execute(out: pathlib.Path, rs: ResolvedStudy, command: str, t_start: float,
     t_setup = time.perf_counter() - t_start
     t0 = time.perf_counter()
     start_s = 0.0
+    done_report = None
     try:
         if dask:
-            results, start_s, side_s = _run_dask(jobs, bar, dask, analyzer, report, out, rs)
+            results, start_s, side_s, done_report = _run_dask(jobs, bar, dask, analyzer, report,
+                                                              out, rs)
         else:
             results, side_s = _run_local(jobs, bar, analyzer, report, out, rs)
     finally:
         bar.close()
     t_runs = time.perf_counter() - t0
-    t1 = time.perf_counter()
     rep = None
-    if report:
+    t_report = 0.0
+    if done_report is not None:             # written on the Dask workers (_report_on)
+        rep, t_report = done_report
+        t_runs -= t_report
+    elif report:
+        t1 = time.perf_counter()
         from neuroevo.study.report import write_report
         rep = write_report(out)
-    t_report = time.perf_counter() - t1
+        t_report = time.perf_counter() - t1
     total = time.perf_counter() - t_start
     run_s = sum(r["run_s"] for r in results)
     ana_s = sum(r["analysis_s"] for r in results)
@@ -774,6 +813,8 @@ def run_study(study_path, out, *, dask: Optional[dict] = None, threads: Optional
     local run (None: all cores).  ``analyzer(run_dir, probe[, permutations=K]) -> dict | None``
     replaces :func:`default_analyzer` (tests)."""
     t_start = time.perf_counter()
+    if dask and not dask.get("scheduler"):
+        _start_forkserver()                 # the workers' imports, beside the validation
     rs = load_study(study_path)             # every condition validated here, before any run
     for c in rs.conditions:                 # and every (condition, seed) config
         for s in rs.study.seeds[:1]:
@@ -798,6 +839,8 @@ def resume_study(out, *, dask: Optional[dict] = None, threads: Optional[int] = N
                  report: bool = True, warn: Optional[Callable[[str], None]] = None) -> StudyResult:
     """Finish what is missing in the study folder ``out`` (same bits as an uninterrupted study)."""
     t_start = time.perf_counter()
+    if dask and not dask.get("scheduler"):
+        _start_forkserver()
     warn = warn or (lambda m: print(m, file=sys.stderr, flush=True))
     out = pathlib.Path(out)
     rs, h = load_resolved(out)
