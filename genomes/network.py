@@ -208,22 +208,28 @@ class NetworkState(NamedTuple):
     cmd: np.ndarray
 
 
-def alloc_state(net: NetworkArrays, n_batch: int, *, slot_major: bool = False) -> NetworkState:
+def alloc_state(net: NetworkArrays, n_batch: int, *, slot_major: bool = False,
+                input_stride: int | None = None) -> NetworkState:
     """Zeroed :class:`NetworkState` for ``n_batch`` simulations of ``net``'s template.
 
     ``slot_major``: rings ``(ring_len, n_batch, n_post)`` instead, the layout of
     :mod:`neuroevo.sim.lockstep` (a sub-step's slot of consecutive rows is one
-    contiguous block).
+    contiguous block).  ``input_stride`` (>= ``n_in``): rows of ``phase`` and ``inc``
+    that long, the inputs first and silent padding after (zero increments never
+    spike), as the lockstep kernel reads a lane's input spikes in whole 8-byte words.
     """
     np_, L = net.n_post, net.ring_len
+    n_in = net.n_in if input_stride is None else int(input_stride)
+    if n_in < net.n_in:
+        raise ValueError(f"input_stride {n_in} < n_in {net.n_in}")
     ring = (L, n_batch, np_) if slot_major else (n_batch, np_, L)
     return NetworkState(
-        phase=np.zeros((n_batch, net.n_in)), v=np.zeros((n_batch, np_)),
+        phase=np.zeros((n_batch, n_in)), v=np.zeros((n_batch, np_)),
         i_e=np.zeros((n_batch, np_)), i_i=np.zeros((n_batch, np_)),
         refr=np.zeros((n_batch, np_), dtype=np.int32),
         ring_e=np.zeros(ring), ring_i=np.zeros(ring),
         spk=np.zeros((n_batch, net.n_neurons), dtype=np.uint8),
-        inc=np.zeros((n_batch, net.n_in)), cmd=np.zeros((n_batch, net.n_cmd)),
+        inc=np.zeros((n_batch, n_in)), cmd=np.zeros((n_batch, net.n_cmd)),
     )
 
 

@@ -101,12 +101,13 @@ class PairState(NamedTuple):
     Plant (``plant.layout``): ``js (n_pairs, NJS)``, ``ms (n_pairs, NMS, n_mu)``,
     ``mo (n_pairs, 2, NMO)``, ``sens (n_pairs, N_SENS)``, ``pulses (n_pairs, n_mu)`` uint8.
     Network (the arrays of :func:`genomes.network.alloc_state`): ``phase, inc
-    (n_pairs, n_in)``, ``cmd (n_pairs, n_cmd)``, ``v, i_e, i_i (n_pairs, n_post)``,
+    (n_pairs, in_stride)``, ``cmd (n_pairs, n_cmd)``, ``v, i_e, i_i (n_pairs, n_post)``,
     ``refr (n_pairs, n_post)`` int32; the rings slot-major ``ring_e, ring_i
-    (ring_len, n_pairs, n_post)``; this sub-step's spikes ``spk_in (n_pairs, n_in)`` and
-    ``spk_post (n_pairs, n_post)`` uint8; ``fired_step (n_pairs, n_post)`` uint8, 1 if the
-    neuron fired in a sub-step of the current plant step; ``count (n_pairs, n_post)`` int64
-    its spikes since the episode start.  Scratch: ``fired (n_pairs, n_pre)`` int32 (the
+    (ring_len, n_pairs, n_post)``; this sub-step's spikes ``spk_in (n_pairs, in_stride)``
+    (``in_stride``: ``n_in`` rounded up to a multiple of 8, the padding silent) and
+    ``spk_post (n_pairs, n_post)`` uint8; ``n_step (n_pairs, n_post)`` uint16, the
+    neuron's spikes in the sub-steps of the current plant step; ``count (n_pairs, n_mu)``
+    int64 each motoneuron's spikes since the episode start.  Scratch: ``fired (n_pairs, n_pre)`` int32 (the
     spiking presynaptic neurons of a sub-step), ``facc (n_pairs, NF)`` / ``iacc (n_pairs,
     NI)`` the metric accumulators.
     """
@@ -127,7 +128,7 @@ class PairState(NamedTuple):
     ring_i: np.ndarray
     spk_in: np.ndarray
     spk_post: np.ndarray
-    fired_step: np.ndarray
+    n_step: np.ndarray
     count: np.ndarray
     fired: np.ndarray
     facc: np.ndarray

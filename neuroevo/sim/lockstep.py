@@ -120,14 +120,16 @@ def _encoders(inc, phase, spk):
 
 
 @law_inline
-def _lif(v, i_e, i_i, refr, re, ri, spk, fired_step, count, decay_m, bias_term, prop_e, prop_i,
+def _lif(v, i_e, i_i, refr, re, ri, spk, n_step, decay_m, bias_term, prop_e, prop_i,
          theta, decay_e, decay_i, v_reset, n_ref):
     """Every LIF neuron of a block, one sub-step: :func:`genomes.neurons.lif_step` as selects.
 
     Flat ``(B * n_post,)`` views; ``re``, ``ri`` this sub-step's ring slot (delivered, cleared).
-    ``spk`` gets this sub-step's spikes; ``fired_step`` ORs them over the plant step (a
-    motoneuron's entry is its unit's pulse, seed IV.C, as ``genomes.network.or_motor_pulses``);
-    ``count`` adds them up over the episode.
+    ``spk`` gets this sub-step's spikes; ``n_step`` (uint16) counts them over the plant
+    step: one narrow stream for both the motor pulse (a motoneuron fired in a sub-step of
+    the step, seed IV.C, as ``genomes.network.or_motor_pulses``) and the episode's spike
+    count, which the lane adds up once a step (:func:`_lane_after_net`), for its
+    motoneurons only.
     """
     for i in range(v.shape[0]):
         ie = i_e[i] + re[i]
@@ -144,40 +146,65 @@ def _lif(v, i_e, i_i, refr, re, ri, spk, fired_step, count, decay_m, bias_term, 
         i_i[i] = ii * decay_i
         f = 1 if fire else 0
         spk[i] = f
-        fired_step[i] |= f
-        count[i] += f
+        n_step[i] += f
 
 
 @law_inline
-def _deliver(slot, q0, nb, n_ep, alive, spk_in, spk_post, fired, w_exc, w_inh, row_delay, row_sign,
+def _list_spikes(spk, words, w0, n_words, tail0, tail1, fired, n_f, j0):
+    """Append ``j0 + i`` for each spiking byte ``i`` of a lane's spike row to ``fired``.
+
+    The row's first ``8 * n_words`` bytes are read as the uint64 ``words[w0:w0 + n_words]``
+    (a zero word, eight silent neurons, is skipped; a non-zero one is listed branch-free,
+    byte by byte), bytes ``tail0 .. tail1 - 1`` of ``spk`` one by one.  Indices ascend.
+    Returns the new length of the list.
+    """
+    for w in range(n_words):
+        if words[w0 + w] != 0:
+            base = 8 * w
+            p0 = 8 * (w0 + w)
+            for t in range(8):
+                fired[n_f] = j0 + base + t
+                n_f += spk[p0 + t]
+    for p in range(tail0, tail1):
+        fired[n_f] = j0 + 8 * n_words + p - tail0
+        n_f += spk[p]
+    return n_f
+
+
+@law_inline
+def _deliver(slot, q0, nb, n_in, alive, spk_in, spk_post, fired, w_exc, w_inh, row_delay, row_sign,
              w, delay, ring_e, ring_i):
     """Schedule the block's presynaptic spikes of this sub-step into the rings at ``slot + delay``.
 
-    Lane ``b`` is pair ``q0 + b`` (individual ``(q0 + b) // n_ep``); ``alive (n_pairs, NI)``
-    (column ``I_ALIVE``); ``spk_in (nb * n_in,)``, ``spk_post (nb * n_post,)`` the block's
-    spikes; ``fired (n_pre,)`` scratch; per individual ``w_exc, w_inh, w, delay (n_pop, n_pre,
-    n_post)``, ``row_delay, row_sign (n_pop, n_pre)``; ``ring_e, ring_i (ring_len, n_pairs,
-    n_post)``.  Per lane, the same non-zero additions in the same order as
-    :func:`genomes.network.network_substep`.
+    Lane ``b`` is pair ``q0 + b`` (individual ``alive[q, I_K]``); ``alive (n_pairs, NI)``
+    (column ``I_ALIVE``); ``spk_in (nb * in_stride,)`` (a lane's ``n_in`` inputs padded to
+    ``in_stride``, a multiple of 8, with silent bytes), ``spk_post (nb * n_post,)`` the
+    block's spikes; ``fired (n_pre,)`` scratch; per individual ``w_exc, w_inh, w, delay
+    (n_pop, n_pre, n_post)``, ``row_delay, row_sign (n_pop, n_pre)``; ``ring_e, ring_i
+    (ring_len, n_pairs, n_post)``.  The presynaptic neurons are the inputs, then the first
+    ``n_pre - n_in`` LIF neurons (the interneurons).  Per lane, the same non-zero additions
+    in the same order as :func:`genomes.network.network_substep`.
     """
     n_pre = w.shape[1]
     n_post = w.shape[2]
-    n_in = spk_in.shape[0] // nb
+    n_proj = n_pre - n_in
+    in_stride = spk_in.shape[0] // nb
+    in_words = spk_in.view(np.uint64)  # in_stride % 8 == 0: a lane's inputs are whole words
+    # a lane's LIF row starts on a word when n_post % 8 == 0; else it is read byte by byte
+    post_aligned = n_post % 8 == 0
+    post_words = spk_post[:8 * (spk_post.shape[0] // 8)].view(np.uint64)
+    nw_proj = n_proj // 8 if post_aligned else 0
     L = ring_e.shape[0]
     for b in range(nb):
         q = q0 + b
         if alive[q, I_ALIVE] == 0:
             continue
         k = alive[q, I_K]
-        s_in = spk_in[b * n_in:(b + 1) * n_in]  # views: indices known >= 0, no wrap-around code
-        s_post = spk_post[b * n_post:(b + 1) * n_post]
-        n_f = 0
-        for j in range(n_in):  # branch-free list of the spiking presynaptic neurons, ascending
-            fired[n_f] = j
-            n_f += s_in[j]
-        for j in range(n_pre - n_in):
-            fired[n_f] = n_in + j
-            n_f += s_post[j]
+        n_f = _list_spikes(spk_in, in_words, b * (in_stride // 8), in_stride // 8, 0, 0,
+                           fired, 0, 0)
+        p0 = b * n_post + 8 * nw_proj
+        n_f = _list_spikes(spk_post, post_words, (b * n_post) // 8, nw_proj, p0,
+                           b * n_post + n_proj, fired, n_f, n_in)
         for a in range(n_f):
             j = fired[a]
             d = row_delay[k, j]
@@ -240,7 +267,7 @@ def _lane_before_net(step, tg, q, net, ep, st, out, tr):
         tcol = out.tcol
         for m in range(st.pulses.shape[1]):
             tr[step, tcol[TC_MN_SPIKES] + m] = 0.0
-        for j in range(st.inc.shape[1]):
+        for j in range(net.n_sens + net.n_cmd):
             tr[step, tcol[TC_IN_SPIKES] + j] = 0.0
 
 
@@ -269,10 +296,13 @@ def _lane_after_net(step, tg, ext_torque, q, plant, ep, st, out, tr):
     js, ms, mo, sens, pulses = st.js[q], st.ms[q], st.mo[q], st.sens[q], st.pulses[q]
     fa, ia = st.facc[q], st.iacc[q]
     n_mu = pmu.shape[1]
-    fs = st.fired_step[q]
-    n_inter = fs.shape[0] - n_mu
+    ns = st.n_step[q]
+    cq = st.count[q]
+    n_inter = ns.shape[0] - n_mu
     for m in range(n_mu):  # p(t) = 1 if the unit's motoneuron fired in any sub-step of the step
-        pulses[m] = fs[n_inter + m]
+        c = ns[n_inter + m]
+        pulses[m] = 1 if c != 0 else 0
+        cq[m] += c
     if _net_bad(st.v[q], st.i_e[q], st.i_i[q]):
         ia[I_BAD] = 1
         return False
@@ -410,7 +440,8 @@ def _run_block(q0, q1, plant, net, lp, ep, st, out):
     n_ep = ep.target.shape[0]
     n_steps = ep.target.shape[1]
     n_mu = pmu.shape[1]
-    n_in = st.inc.shape[1]
+    n_in = net.n_sens + net.n_cmd
+    in_stride = st.inc.shape[1]  # n_in padded to whole words (see run_lockstep)
     n_post = st.v.shape[1]
     nb = q1 - q0
     substeps = net.substeps
@@ -421,16 +452,15 @@ def _run_block(q0, q1, plant, net, lp, ep, st, out):
     tcol = out.tcol
     L = st.ring_e.shape[0]
     # the block's rows as flat views (contiguous: consecutive pairs)
-    phase = st.phase[q0:q1].reshape(nb * n_in)
-    inc = st.inc[q0:q1].reshape(nb * n_in)
-    spk_in = st.spk_in[q0:q1].reshape(nb * n_in)
+    phase = st.phase[q0:q1].reshape(nb * in_stride)
+    inc = st.inc[q0:q1].reshape(nb * in_stride)
+    spk_in = st.spk_in[q0:q1].reshape(nb * in_stride)
     v = st.v[q0:q1].reshape(nb * n_post)
     i_e = st.i_e[q0:q1].reshape(nb * n_post)
     i_i = st.i_i[q0:q1].reshape(nb * n_post)
     refr = st.refr[q0:q1].reshape(nb * n_post)
     spk_post = st.spk_post[q0:q1].reshape(nb * n_post)
-    fired_step = st.fired_step[q0:q1].reshape(nb * n_post)
-    count = st.count[q0:q1].reshape(nb * n_post)
+    n_step = st.n_step[q0:q1].reshape(nb * n_post)
     dm = lp.decay_m[q0:q1].reshape(nb * n_post)
     bt = lp.bias_term[q0:q1].reshape(nb * n_post)
     pe = lp.prop_e[q0:q1].reshape(nb * n_post)
@@ -457,7 +487,7 @@ def _run_block(q0, q1, plant, net, lp, ep, st, out):
     refr[:] = 0
     spk_in[:] = 0
     spk_post[:] = 0
-    count[:] = 0
+    st.count[q0:q1] = 0
     for s in range(L):
         st.ring_e[s, q0:q1] = 0.0
         st.ring_i[s, q0:q1] = 0.0
@@ -469,14 +499,14 @@ def _run_block(q0, q1, plant, net, lp, ep, st, out):
                 e = q % n_ep
                 tr = out.trace[q] if record else out.trace[0]
                 _lane_before_net(step, ep.target[e, step], q, net, ep, st, out, tr)
-        fired_step[:] = 0
+        n_step[:] = 0
         for s in range(substeps):
             slot = t_sub % L
             _encoders(inc, phase, spk_in)
             _lif(v, i_e, i_i, refr, st.ring_e[slot, q0:q1].reshape(nb * n_post),
-                 st.ring_i[slot, q0:q1].reshape(nb * n_post), spk_post, fired_step, count,
+                 st.ring_i[slot, q0:q1].reshape(nb * n_post), spk_post, n_step,
                  dm, bt, pe, pi, th, decay_e, decay_i, v_reset, n_ref)
-            _deliver(slot, q0, nb, n_ep, st.iacc, spk_in, spk_post, fired, lp.w_exc, lp.w_inh,
+            _deliver(slot, q0, nb, n_in, st.iacc, spk_in, spk_post, fired, lp.w_exc, lp.w_inh,
                      lp.row_delay, lp.row_sign, net.w, net.delay, st.ring_e, st.ring_i)
             if record:
                 for q in range(q0, q1):
@@ -505,7 +535,7 @@ def _run_block(q0, q1, plant, net, lp, ep, st, out):
         smu = out.spikes_mu[q // n_ep, q % n_ep]
         cq = st.count[q]
         for m in range(n_mu):
-            smu[m] = cq[n_inter + m]
+            smu[m] = cq[m]
 
 
 def _lockstep_impl(plant, net, lp, ep, st, out, block):
@@ -575,15 +605,16 @@ def run_lockstep(net, pj, pmu, pm, theta0, omega0, target, ext_torque, settle_st
     knet = _kernel_net(net)
     cmd = command_table(target, knet.cmd_centers, knet.cmd_width, knet.cmd_rate_max, knet.cmd_rate_base)
     ep = EpisodeArrays(theta0, omega0, target, ext, int(settle_steps), noise_a, bool(has_noise), cmd)
-    ns = alloc_state(knet, n_pairs, slot_major=True)
+    in_stride = 8 * ((n_in + 7) // 8)  # a lane's input spikes in whole uint64 words (_deliver)
+    ns = alloc_state(knet, n_pairs, slot_major=True, input_stride=in_stride)
     L, n_post = knet.ring_len, net.n_post
     st = PairState(np.zeros((n_pairs, NJS)), np.zeros((n_pairs, NMS, n_mu)),
                    np.zeros((n_pairs, 2, NMO)), np.zeros((n_pairs, N_SENS)),
                    np.zeros((n_pairs, n_mu), dtype=np.uint8),
                    ns.phase, ns.inc, ns.cmd, ns.v, ns.i_e, ns.i_i, ns.refr,
                    ns.ring_e, ns.ring_i,
-                   np.ascontiguousarray(ns.spk[:, :n_in]), np.ascontiguousarray(ns.spk[:, n_in:]),
-                   np.zeros((n_pairs, n_post), dtype=np.uint8), np.zeros((n_pairs, n_post), dtype=np.int64),
+                   np.zeros((n_pairs, in_stride), dtype=np.uint8), np.ascontiguousarray(ns.spk[:, n_in:]),
+                   np.zeros((n_pairs, n_post), dtype=np.uint16), np.zeros((n_pairs, n_mu), dtype=np.int64),
                    np.zeros((n_pairs, knet.w.shape[1]), dtype=np.int32),
                    np.zeros((n_pairs, NF)), np.zeros((n_pairs, NI), dtype=np.int64))
     assert st.ring_e.shape == (L, n_pairs, n_post)

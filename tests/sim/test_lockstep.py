@@ -194,11 +194,18 @@ def test_final_state_same_bits(name):
     assert ok.sum() >= 10
     for a, b in zip(plant_rows, (st.js, st.ms, st.mo, st.sens, st.pulses)):
         assert np.array_equal(a[ok], b[ok])
-    for f in ("phase", "v", "i_e", "i_i", "refr", "inc", "cmd"):
+    n_in = net.n_in
+    # the lockstep rows of the inputs are padded to whole 8-byte words, with silent inputs
+    assert st.phase.shape[1] % 8 == 0 and st.phase.shape[1] >= n_in
+    for f in ("phase", "inc", "spk_in"):
+        assert not getattr(st, f)[:, n_in:].any(), f
+    for f in ("v", "i_e", "i_i", "refr", "cmd"):
         assert np.array_equal(getattr(ref, f)[ok], getattr(st, f)[ok]), f
+    for f in ("phase", "inc"):
+        assert np.array_equal(getattr(ref, f)[ok], getattr(st, f)[:, :n_in][ok]), f
     assert np.array_equal(ref.ring_e[ok], st.ring_e.transpose(1, 2, 0)[ok])
     assert np.array_equal(ref.ring_i[ok], st.ring_i.transpose(1, 2, 0)[ok])
-    assert np.array_equal(ref.spk[ok], np.concatenate([st.spk_in, st.spk_post], axis=1)[ok])
+    assert np.array_equal(ref.spk[ok], np.concatenate([st.spk_in[:, :n_in], st.spk_post], axis=1)[ok])
     assert np.abs(ref.v[ok]).max() > 0 and np.abs(ref.ring_e).max() > 0
 
 
