@@ -31,6 +31,7 @@ demo: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/plant.py
 	$(PY) benchmarks/closed_loop.py
+	$(PY) benchmarks/bundles.py
 	$(VENV)/bin/neuroevo bench
 	$(PY) benchmarks/dask_scaling.py
 	$(PY) benchmarks/dask_study.py
