@@ -8,4 +8,6 @@
 - :mod:`neuroevo.study.report`: medians with bootstrap CIs, Wilcoxon, Mann-Whitney U
   (Holm), Wilson shares; study.json / .csv / .md and plots;
 - :mod:`neuroevo.study.stats`: the statistics, NaN-safe.
+- :mod:`neuroevo.study.worker_preload`: what the Dask workers of a study import once, in
+  the forkserver they are forked from.
 """
