@@ -107,8 +107,9 @@ class PairState(NamedTuple):
     (``in_stride``: ``n_in`` rounded up to a multiple of 8, the padding silent) and
     ``spk_post (n_pairs, n_post)`` uint8; ``n_step (n_pairs, n_post)`` uint16, the
     neuron's spikes in the sub-steps of the current plant step; ``count (n_pairs, n_mu)``
-    int64 each motoneuron's spikes since the episode start.  Scratch: ``fired (n_pairs, n_pre)`` int32 (the
-    spiking presynaptic neurons of a sub-step), ``facc (n_pairs, NF)`` / ``iacc (n_pairs,
+    int64 each motoneuron's spikes since the episode start.  Scratch: ``fired (n_pairs, in_stride + n_pre - n_in)``
+    int32 (the spiking presynaptic neurons of a sub-step; a word's listing also writes, and
+    then overwrites, one entry past the last spike, so the padding of the inputs is counted), ``facc (n_pairs, NF)`` / ``iacc (n_pairs,
     NI)`` the metric accumulators.
     """
 

@@ -179,7 +179,8 @@ def _deliver(slot, q0, nb, n_in, alive, spk_in, spk_post, fired, w_exc, w_inh, r
     Lane ``b`` is pair ``q0 + b`` (individual ``alive[q, I_K]``); ``alive (n_pairs, NI)``
     (column ``I_ALIVE``); ``spk_in (nb * in_stride,)`` (a lane's ``n_in`` inputs padded to
     ``in_stride``, a multiple of 8, with silent bytes), ``spk_post (nb * n_post,)`` the
-    block's spikes; ``fired (n_pre,)`` scratch; per individual ``w_exc, w_inh, w, delay
+    block's spikes; ``fired (in_stride + n_pre - n_in,)`` scratch (a listing writes one entry
+    past its last spike); per individual ``w_exc, w_inh, w, delay
     (n_pop, n_pre, n_post)``, ``row_delay, row_sign (n_pop, n_pre)``; ``ring_e, ring_i
     (ring_len, n_pairs, n_post)``.  The presynaptic neurons are the inputs, then the first
     ``n_pre - n_in`` LIF neurons (the interneurons).  Per lane, the same non-zero additions
@@ -466,7 +467,7 @@ def _run_block(q0, q1, plant, net, lp, ep, st, out):
     pe = lp.prop_e[q0:q1].reshape(nb * n_post)
     pi = lp.prop_i[q0:q1].reshape(nb * n_post)
     th = lp.theta[q0:q1].reshape(nb * n_post)
-    fired = st.fired[q0]  # the block's delivery scratch (n_pre,)
+    fired = st.fired[q0]  # the block's delivery scratch (in_stride + n_pre - n_in,)
 
     for q in range(q0, q1):
         e = q % n_ep
@@ -615,7 +616,7 @@ def run_lockstep(net, pj, pmu, pm, theta0, omega0, target, ext_torque, settle_st
                    ns.ring_e, ns.ring_i,
                    np.zeros((n_pairs, in_stride), dtype=np.uint8), np.ascontiguousarray(ns.spk[:, n_in:]),
                    np.zeros((n_pairs, n_post), dtype=np.uint16), np.zeros((n_pairs, n_mu), dtype=np.int64),
-                   np.zeros((n_pairs, knet.w.shape[1]), dtype=np.int32),
+                   np.zeros((n_pairs, in_stride + knet.w.shape[1] - n_in), dtype=np.int32),
                    np.zeros((n_pairs, NF)), np.zeros((n_pairs, NI), dtype=np.int64))
     assert st.ring_e.shape == (L, n_pairs, n_post)
     cols = trace_columns(n_mu, n_in)

@@ -234,3 +234,59 @@ def test_evaluate_refuses_unknown_kernel():
     with pytest.raises(UserError, match="kernel"):
         neuroevo.evaluate(enc.random_genomes(np.random.default_rng(0), 1), enc,
                           HoldTask(episodes=1, duration_s=0.1, settle_s=0.0), PLANT, 0, 0, kernel="fast")
+
+
+_DELIVER_BOUNDS = r'''
+import numpy as np, sys
+from numba import njit
+from neuroevo.sim.lockstep import _deliver
+from neuroevo.sim.lanes import NI, I_ALIVE, I_K
+width = int(sys.argv[1])
+n_in, n_post, n_pop, L = 19, 16, 1, 4          # no interneurons: n_pre = n_in
+in_stride = 24
+rng = np.random.default_rng(0)
+w = rng.normal(size=(n_pop, n_in, n_post))
+w_exc = np.where(w > 0, w, 0.0); w_inh = np.where(w < 0, w, -0.0)
+row_delay = np.full((n_pop, n_in), 2, np.int32); row_sign = np.full((n_pop, n_in), 3, np.int32)
+alive = np.zeros((1, NI), np.int64); alive[0, I_ALIVE] = 1; alive[0, I_K] = 0
+spk_in = np.zeros(in_stride, np.uint8); spk_in[:n_in] = 1   # every input spikes at once
+spk_post = np.zeros(n_post, np.uint8)
+ring_e = np.zeros((L, 1, n_post)); ring_i = np.zeros((L, 1, n_post))
+fired = np.zeros(width, np.int32)
+@njit(boundscheck=True)
+def run(fired, ring_e, ring_i):
+    _deliver(1, 0, 1, n_in, alive, spk_in, spk_post, fired, w_exc, w_inh, row_delay, row_sign,
+             w, np.ones((n_pop, n_in, n_post), np.int32), ring_e, ring_i)
+run(fired, ring_e, ring_i)
+# by hand: slot 1 + delay 2 = 3 holds every input's row, summed in input order
+exp_e = np.zeros(n_post); exp_i = np.zeros(n_post)
+for j in range(n_in):
+    exp_e = exp_e + w_exc[0, j]; exp_i = exp_i + w_inh[0, j]
+assert np.array_equal(ring_e[3, 0], exp_e) and np.array_equal(ring_i[3, 0], exp_i)
+assert not ring_e[[0, 1, 2]].any()
+print("ok")
+'''
+
+
+def test_delivery_scratch_holds_a_full_word_of_spikes(tmp_path):
+    """Every input spiking at once, no interneurons: the word listing writes one entry past
+    the last spike, so the kernel's scratch must be ``in_stride + n_pre - n_in`` wide (checked
+    with numba's bounds checks on, in a fresh process); the rings get every row, by hand."""
+    import os
+    import subprocess
+    import sys
+    enc = genomes.make_encoding("direct", n_inter=0)
+    net = enc.decode(enc.random_genomes(np.random.default_rng(1), 1))
+    ep = HoldTask(episodes=1, duration_s=0.02, settle_s=0.0).make_episodes(1, 0, PLANT.dt_s)
+    pa = PLANT.kernel_arrays()
+    *_, st = run_lockstep(net, pa.pj, pa.pmu, pa.pm, ep.theta0, ep.omega0, ep.target,
+                          ep.ext_torque, ep.settle_steps, return_state=True)
+    assert net.n_in == 19 and net.w.shape[1] == 19 and st.spk_in.shape[1] == 24
+    width = st.fired.shape[1]
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    ok = subprocess.run([sys.executable, "-c", _DELIVER_BOUNDS, str(width)], env=env,
+                        capture_output=True, text=True)
+    assert ok.returncode == 0 and ok.stdout.strip() == "ok", ok.stderr[-800:]
+    short = subprocess.run([sys.executable, "-c", _DELIVER_BOUNDS, "19"], env=env,
+                           capture_output=True, text=True)
+    assert short.returncode != 0 and "IndexError" in short.stderr  # the bug this guards against
