@@ -21,17 +21,7 @@ from neuroevo.analysis.analyze import analyze_genome
 from neuroevo.cli import main
 from neuroevo.config import resolve_encoding, resolve_plant, validate_dict
 from neuroevo.study.run import _trim, permutation_summary, random_job, run_study
-
-BASE = """\
-name: tiny
-seed: 5
-population: 6
-generations: {gens}
-encoding: {{name: direct, params: {{n_cmd: 2, n_inter: 2}}}}
-task: {{name: hold, episodes: 1, duration_s: 0.5, settle_s: 0.2}}
-algorithm: {{name: ga, elitism: 1}}
-checkpoint: {{interval: 1, keep: 2}}
-"""
+from test_study_run import BASE          # the tiny hold runs of the study tests
 
 STUDY = """\
 name: perm-study
