@@ -6,7 +6,8 @@ forkserver imports it once, and every worker forked from it starts with the
 modules imported and numba's typing and target registries built, instead of
 doing that on its first task (about 1.5-2 s per worker, measured, plus 0.4 s
 on the first kernel call).  It also fills the cache of rho's exact
-permutation null for the default plant's unit mix (0.1 s).
+permutation null for the default plant's unit mix (0.1 s), and loads
+matplotlib (Agg) with its fonts for the report's plots (0.4-0.7 s).
 
 Nothing here starts a thread or runs a kernel, so forking after it is safe,
 and nothing here decides a result: a worker forked from it computes the same
@@ -30,6 +31,13 @@ import neuroevo.study.run  # noqa: F401
 
 
 def _warm() -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig = plt.figure(figsize=(1, 1))           # the font cache and the text engine loaded
+    fig.text(0.5, 0.5, "x")
+    fig.canvas.draw()
+    plt.close(fig)
     from numba.core.registry import cpu_target
     cpu_target.typing_context.refresh()
     cpu_target.target_context.refresh()

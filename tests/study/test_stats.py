@@ -128,3 +128,28 @@ def test_wilcoxon_ties_fast_path_same_bits_as_scipy():
             n_fast += 1
             assert np.float64(_wilcoxon_ties_p(d)).tobytes() == np.float64(want).tobytes()
     assert n_fast > 40
+
+
+def test_bootstrap_by_its_steps_same_bits_as_scipy():
+    """median_ci's CI is scipy.stats.bootstrap's (percentile, fixed seed) to the bit, for
+    sizes 2-40, with and without ties (the resample indices of a size are drawn once)."""
+    import warnings
+    from scipy.stats import bootstrap
+    rng = np.random.default_rng(5)
+    checked = 0
+    for trial in range(60):
+        n = int(rng.integers(2, 41))
+        x = (rng.choice(np.round(rng.normal(size=4), 2), size=n) if trial % 2
+             else rng.normal(size=n))
+        if np.all(x == x[0]):
+            continue
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            r = bootstrap((x,), np.median, confidence_level=0.95, n_resamples=st.N_RESAMPLES,
+                          method="percentile", vectorized=True, axis=-1,
+                          random_state=np.random.default_rng(st.BOOTSTRAP_SEED))
+        want = np.float64([r.confidence_interval.low, r.confidence_interval.high])
+        got = st.median_ci(list(x))
+        assert np.float64(got["ci95"]).tobytes() == want.tobytes(), (x, got, want)
+        checked += 1
+    assert checked > 50
