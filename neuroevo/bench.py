@@ -10,6 +10,9 @@ is measured, not this process's compiled code):
   compilation of every kernel, the generation itself);
 - ``warm``: the same again with that folder now filled: time to first
   generation from a warm cache;
+- for the demo (not with ``--quick``): the whole run as ``make demo`` starts it,
+  all its generations (200), warm: seconds from spawn to the end of the last
+  generation (``demo_full_run_s``; issue 12's target: at most 30 s);
 - seconds per generation (mean over the generations after the first of the
   warm run) and the share of each generation spent outside the kernel
   evaluation: DEAP selection and variation, scoring, statistics, the MCAP run
@@ -140,6 +143,17 @@ def main(quick: bool = False, skip_cold: bool = False, kernel: str | None = None
             if name == "demo":
                 row["demo_200_generations_s_estimate"] = (row["warm_first_generation_s"]
                                                           + 199 * row["s_per_generation"])
+            if name == "demo" and not quick:
+                # the demo as `make demo` runs it, all its generations, warm: spawn to the end
+                t0 = time.perf_counter()
+                full = _spawn(demo, {}, cache, tmp / "demo-full", kernel)
+                row["demo_full_run_s"] = time.perf_counter() - t0
+                row["demo_full_generations"] = len(full["timings"])
+                row["demo_full_generation_s_sum"] = sum(
+                    sum(v for k, v in t.items() if k != "gen") for t in full["timings"])
+                print(f"demo, all {row['demo_full_generations']} generations warm: "
+                      f"{row['demo_full_run_s']:.1f} s from spawn to the end "
+                      f"({row['demo_full_generation_s_sum']:.1f} s in the generations)", flush=True)
             result[name] = row
             print(f"{name:14s} pop {row['population']:5d}  "
                   + (f"cold first gen {row['cold_first_generation_s']:7.2f} s  "
@@ -155,6 +169,8 @@ def main(quick: bool = False, skip_cold: bool = False, kernel: str | None = None
             result[f"pop{BIG_POP}_deap"]["outside_kernel_share"] <= 0.05,
         "warm_start_lt_5s": result["demo"]["warm_first_generation_s"] < 5.0,
     }
+    if "demo_full_run_s" in result["demo"]:
+        result["targets"]["demo_all_generations_le_30s"] = result["demo"]["demo_full_run_s"] <= 30.0
     print(json.dumps(result, sort_keys=True))
     return 0
 
