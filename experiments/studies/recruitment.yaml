@@ -26,8 +26,8 @@
 #   10-13, before the lockstep kernel's speed-ups). On a quiet 2-core machine expect
 #   about 10 min; the budget of the issue (<= 60 min) leaves room for 2-4x longer runs.
 #   The work outside the runs was cut since (preloaded workers, the side jobs one late
-#   task, the report on the workers): 7.3 s on these 40 runs (about 1.1 % of 11 min;
-#   9.7 s with the code of the run above, measured side by side at load 2,
+#   task, the report on the workers): 7.3-7.7 s on these 40 runs (about 1.2 % of 11
+#   min; 9.7 s with the code of the run above, measured side by side at load 2,
 #   benchmarks/study_fixed_costs.py; benchmarks/README.md).
 # Result (docs/science.md; the report: results/recruitment/study.md): no size order
 #   in any condition: in muscle 1, 0 of 40 seeds have rho above the permutation null's
