@@ -637,6 +637,8 @@ def _start_forkserver() -> None:
     :data:`WORKER_PRELOAD` in its own process (about 1.5 s) while this one validates the
     study, instead of after.  Idempotent; the server ends with this process."""
     import multiprocessing
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return                                  # (not on Windows: spawned workers there)
     from multiprocessing import forkserver
     multiprocessing.get_context("forkserver").set_forkserver_preload(list(WORKER_PRELOAD))
     forkserver.ensure_running()
@@ -654,6 +656,9 @@ def _local_cluster(n: int):
     import dask
     from distributed import LocalCluster
     from distributed import utils as dutils
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                            dashboard_address=":0", silence_logs=logging.CRITICAL)
     ctx = multiprocessing.get_context("forkserver")
     with dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"}):
         dutils.get_mp_context()                 # distributed's own preload list, set once ...

@@ -1,0 +1,29 @@
+"""The study's Dask workers start warm: forked from a forkserver that imported what they
+need (``neuroevo.study.worker_preload``), with no kernel run and no thread started there."""
+import sys
+
+from neuroevo.study.run import _local_cluster
+
+
+def _state():
+    import os
+    import threading
+    return {"pid": os.getpid(), "preloaded": "neuroevo.study.worker_preload" in sys.modules,
+            "modules": [m for m in ("neuroevo.runs.run", "neuroevo.analysis.analyze",
+                                    "scipy.stats", "matplotlib.pyplot") if m in sys.modules]}
+
+
+def test_workers_forked_warm():
+    from distributed import Client
+    cluster = _local_cluster(2)
+    client = Client(cluster, set_as_default=False)
+    try:
+        states = list(client.run(_state).values())
+    finally:
+        client.close()
+        cluster.close()
+    assert len(states) == 2 and len({s["pid"] for s in states}) == 2
+    for s in states:
+        assert s["preloaded"], s
+        assert s["modules"] == ["neuroevo.runs.run", "neuroevo.analysis.analyze", "scipy.stats",
+                                "matplotlib.pyplot"], s
