@@ -18,13 +18,10 @@ backend, checkpoint, output, name, description) or a different code version, nam
 """
 from __future__ import annotations
 
-import contextlib
 import copy
 import json
 import pathlib
-import signal
 import sys
-import threading
 import time
 from typing import Callable, Optional
 
@@ -32,12 +29,14 @@ import numpy as np
 import yaml
 
 from neuroevo.runs import checkpoint as ck
-from neuroevo.config import (ExperimentConfig, RESULT_NEUTRAL_KEYS, FITNESS_TERMS,
+from neuroevo.config import (ExperimentConfig, FITNESS_TERMS,
                              config_hash, parse_experiment, resolve_encoding, resolve_plant,
                              resolved_dict, validate_dict)
 from core.errors import UserError
 from neuroevo.evolution.loop import Evolution, GenerationResult, genome_sha256
+from neuroevo.runs.compat import check_compatible
 from neuroevo.runs.lock import run_lock
+from neuroevo.runs.signals import RunInterrupted, _Signals, _Stop, _signame
 
 __all__ = ["start_run", "resume_run", "inspect_run", "RunResult", "RunInterrupted", "CONFIG_YAML",
            "CONFIG_JSON", "BEST_GENOME", "load_run_config", "clean_leftovers"]
@@ -54,92 +53,6 @@ class RunResult:
         self.run_dir = run_dir
         self.evo = evo
         self.timings = timings
-
-
-class RunInterrupted(BaseException):
-    """A run stopped by SIGINT (Ctrl-C) or SIGTERM; ``str()`` is the one line to print.
-
-    ``exit_status``: 128 + signal number (130 for SIGINT, 143 for SIGTERM);
-    ``generation``: the last complete generation checkpointed (-1: none).
-    A ``BaseException`` (like ``KeyboardInterrupt``): no ``except Exception`` swallows it.
-    """
-
-    def __init__(self, signum: int, message: str, generation: int = -1):
-        super().__init__(message)
-        self.signum = int(signum)
-        self.exit_status = 128 + self.signum
-        self.generation = generation
-
-
-class _Stop(BaseException):
-    """Raised by the first SIGINT/SIGTERM (a BaseException, like KeyboardInterrupt)."""
-
-    def __init__(self, signum: int):
-        super().__init__(signum)
-        self.signum = signum
-
-
-def _signame(signum: int) -> str:
-    try:
-        return signal.Signals(signum).name
-    except ValueError:  # pragma: no cover
-        return f"signal {signum}"
-
-
-class _Signals:
-    """SIGINT/SIGTERM handling while a run writes (main thread only; a no-op elsewhere).
-
-    The first signal raises :class:`_Stop` where the run is, unless it is inside
-    :meth:`protect` (writing a generation's log record or checkpoint): then it is
-    raised when that block ends, so a record or checkpoint is never cut in two.
-    A second signal aborts at once (``KeyboardInterrupt`` for SIGINT, else a
-    :class:`RunInterrupted`), without writing anything more.
-    """
-
-    def __init__(self):
-        self.received: Optional[int] = None
-        self.pending = False
-        self.critical = 0
-        self._old: dict = {}
-
-    def __enter__(self) -> "_Signals":
-        if threading.current_thread() is threading.main_thread():
-            for s in (signal.SIGINT, signal.SIGTERM):
-                self._old[s] = signal.signal(s, self._handler)
-        return self
-
-    def __exit__(self, et, ev, tb):
-        for s, h in self._old.items():
-            signal.signal(s, h)
-        self._old = {}
-        if isinstance(ev, _Stop):
-            raise RunInterrupted(ev.signum, f"interrupted by {_signame(ev.signum)} before the "
-                                 f"first generation completed: nothing checkpointed") from None
-        return False
-
-    def _handler(self, signum, frame):
-        if self.received is not None:
-            if signum == signal.SIGINT:
-                raise KeyboardInterrupt
-            raise RunInterrupted(signum, f"aborted by a second {_signame(signum)}: the newest "
-                                 "checkpoint on disk is the last one written")
-        self.received = signum
-        if self.critical:
-            self.pending = True
-            return
-        raise _Stop(signum)
-
-    @contextlib.contextmanager
-    def protect(self):
-        """A block the first signal does not cut (it is raised when the block ends)."""
-        self.critical += 1
-        try:
-            yield
-        finally:
-            self.critical -= 1
-        if self.pending and not self.critical:
-            self.pending = False
-            raise _Stop(self.received)
 
 
 def _write_error(exc: OSError, path) -> UserError:
@@ -546,47 +459,6 @@ def _fresh_in(run_dir, cfg, progress, encoding, spec, initial, evaluator, log, o
         backend.close()
         raise
     return _finish(run_dir, cfg, encoding, evo, backend, writer, progress, on_generation, sig)
-
-
-def _diff(a, b, prefix="") -> list[str]:
-    out = []
-    if isinstance(a, dict) and isinstance(b, dict):
-        for k in sorted(set(a) | set(b)):
-            if not prefix and k in RESULT_NEUTRAL_KEYS:
-                continue
-            p = f"{prefix}{k}"
-            if k not in a:
-                out.append(f"{p}: (absent) -> {json.dumps(b[k])}")
-            elif k not in b:
-                out.append(f"{p}: {json.dumps(a[k])} -> (absent)")
-            else:
-                out.extend(_diff(a[k], b[k], p + "."))
-    elif a != b:
-        out.append(f"{prefix[:-1]}: {json.dumps(a)} -> {json.dumps(b)}")
-    return out
-
-
-def check_compatible(meta: dict, cfg: ExperimentConfig, force: bool) -> list[str]:
-    """Reasons the checkpoint ``meta`` cannot be resumed under ``cfg`` (raises unless ``force``)."""
-    problems = []
-    if meta["config_hash"] != config_hash(cfg):
-        changed = _diff(meta["config"], resolved_dict(cfg)) or ["(config hash differs)"]
-        problems.append("config changed since the checkpoint: " + "; ".join(changed[:4])
-                        + (f"; and {len(changed) - 4} more" if len(changed) > 4 else ""))
-    cv_old, cv_new = meta["code_version"], ck.code_version()
-    if cv_old.get("sha256") != cv_new["sha256"]:
-        old_s, new_s = cv_old.get("sources", {}), cv_new["sources"]
-        files = sorted(f for f in set(old_s) | set(new_s) if old_s.get(f) != new_s.get(f))
-        what = []
-        if cv_old.get("package") != cv_new["package"]:
-            what.append(f"package {cv_old.get('package')} -> {cv_new['package']}")
-        if files:
-            what.append("changed sources: " + ", ".join(files[:5])
-                        + (f" and {len(files) - 5} more" if len(files) > 5 else ""))
-        problems.append("code version changed since the checkpoint: " + ("; ".join(what) or "?"))
-    if problems and not force:
-        raise UserError("resume refused: " + " | ".join(problems) + " (use --force to resume anyway)")
-    return problems
 
 
 def resume_run(run_dir, *, generations: Optional[int] = None, force: bool = False,

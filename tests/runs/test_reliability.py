@@ -24,7 +24,8 @@ from neuroevo.cli import main
 from neuroevo.runs import checkpoint as ck
 from neuroevo.runs import runlog
 from neuroevo.runs.lock import LOCK_NAME, RunLocked, run_lock
-from neuroevo.runs.run import RunInterrupted, _Signals, resume_run, start_run
+from neuroevo.runs.run import RunInterrupted, resume_run, start_run
+from neuroevo.runs.signals import _Signals
 from test_resume import ALGS, TINY, _log_stats, _same, tiny
 
 CLI = [sys.executable, "-m", "neuroevo.cli"]
@@ -557,7 +558,7 @@ def test_cli_signal_exit_status_and_one_line(tmp_path, signum, status):
 def test_second_signal_aborts_at_once():
     """Inside a protected block (a checkpoint write) the first SIGINT waits for the block's
     end; a second one raises KeyboardInterrupt at once, inside the block."""
-    from neuroevo.runs.run import _Stop
+    from neuroevo.runs.signals import _Stop
     reached = []
     with pytest.raises(KeyboardInterrupt):
         with _Signals() as sig:
