@@ -20,24 +20,24 @@
 #   size-principle reference controller is measured on the same probe.
 # Run: neuroevo study run experiments/studies/recruitment.yaml --out /work/study_out
 #        --backend dask --workers 2 --progress
-# Takes: 662 s (11.0 min) for the 40 runs of 500 generations on the shared 2-core
-#   machine (load 3-7 from other jobs, 2026-12-15), 3.2 % of it outside the runs;
-#   the same study at 250 generations 13.0 min, at 160 generations 23.3 min (load
-#   10-13, before the lockstep kernel's speed-ups). On a quiet 2-core machine expect
-#   about 10 min; the budget of the issue (<= 60 min) leaves room for 2-4x longer runs.
-#   The work outside the runs was cut since (preloaded workers, the side jobs one late
-#   task, the report on the workers): 7.3-7.7 s on these 40 runs (about 1.2 % of 11
-#   min; 9.7 s with the code of the run above, measured side by side at load 2,
-#   benchmarks/study_fixed_costs.py; benchmarks/README.md).
+# Takes: 296 s (4.9 min) for the 40 runs of 500 generations on a quiet 2-core machine
+#   (2026-12-15, the lockstep kernel with its word scan), 7.8 s of it (2.65 %) outside
+#   the runs: set-up 0.4 s, cluster start 1.7 s, per-run analysis 4.5 s of the two
+#   workers' time (with the Dideriksen test, K = 20), side jobs 0.3 s, report 0.9 s.
+#   (The slower kernel took 662 s, 11 min, with 7.3-7.7 s outside: about 1.2 %.)
+#   The budget of the issue (<= 60 min) leaves room for runs 10x longer.
 # Result (docs/science.md; the report: results/recruitment/study.md): no size order
 #   in any condition: in muscle 1, 0 of 40 seeds have rho above the permutation null's
 #   97.5th percentile (0.729); the evolved controllers switch nearly all units on at
-#   once and grade force by rate (median rho -0.29 to -0.44 is the tie pattern of one
+#   once and grade force by rate (median rho -0.29 to -0.50 is the tie pattern of one
 #   late unit, not a reversed order); the size-principle controller has rho 0.99 on
 #   the same probe. The desensitization penalty keeps C0 near nominal (lowest FR ratio
-#   0.61 -> 0.92) by lower rates (FR 95 -> 89 pulses/s), not by rotation (switches ~0),
-#   at the price of a less steady force (CV 0.124 -> 0.177); energy effort changes
-#   nothing measurable; steadiness lowers the force CV (0.124 -> 0.102) without order.
+#   0.52 -> 0.93) by lower rates (S 86 -> 64, FR 96 -> 91 pulses/s), not by rotation
+#   (switches 0.0-0.2/s), at the price of a less steady force (CV 0.118 -> 0.168, Holm
+#   p 0.004); energy effort and steadiness change nothing significant (CV 0.118 ->
+#   0.104 with steadiness, p 0.44). Dideriksen's test: in all 40 runs the evolved
+#   assignment of motoneurons to units beats every one of 20 random reassignments and
+#   the size-ordered one: the assignment is tuned, but not in size order.
 #   Generation 0: random genomes' rho centres on 0 (muscle 1 -0.02 [-0.29, 0.16]).
 name: recruitment
 description: Recruitment under five fitness pressures, sustained-load hold, 8 seeds each.
@@ -53,3 +53,6 @@ seeds: [1, 2, 3, 4, 5, 6, 7, 8]
 reference: error_only
 probe: ramp
 baselines: [size-principle]
+# Dideriksen et al. (2013): each run's evolved unit assignment against 20 random reassignments
+#   of its motoneuron gene sets, on the probe (docs/recruitment.md, docs/science.md)
+permutations: 20

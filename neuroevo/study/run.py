@@ -193,8 +193,9 @@ def _log_records(run_dir: pathlib.Path) -> tuple[Optional[dict], list]:
         from mcap.reader import make_reader
         best0, recs = None, []
         with open(path, "rb") as fh:
-            for _s, ch, msg in make_reader(fh).iter_messages(
-                    topics=[runlog.TOPIC_BEST, "/generation/recruitment"]):
+            for _s, ch, msg in make_reader(fh).iter_messages(    # file order: no heap;
+                    topics=[runlog.TOPIC_BEST, "/generation/recruitment"],  # sorted below
+                    log_time_order=False):
                 if ch.topic == runlog.TOPIC_BEST:
                     if best0 is None:
                         best0 = restore_nonfinite(json.loads(msg.data))
