@@ -290,3 +290,41 @@ def test_delivery_scratch_holds_a_full_word_of_spikes(tmp_path):
     short = subprocess.run([sys.executable, "-c", _DELIVER_BOUNDS, "19"], env=env,
                            capture_output=True, text=True)
     assert short.returncode != 0 and "IndexError" in short.stderr  # the bug this guards against
+
+
+def _delivery_rows_numpy(w, d):
+    """The delivery rows as NumPy expressions (the reference of lanes._delivery_rows)."""
+    w_exc = np.where(w > 0.0, w, 0.0)
+    w_inh = np.where((w != 0.0) & ~(w > 0.0), w, -0.0)
+    if d.shape[2] > 0:
+        row_delay = np.where(np.all(d == d[:, :, :1], axis=2), d[:, :, 0], 0).astype(np.int32)
+    else:
+        row_delay = np.ones(d.shape[:2], dtype=np.int32)
+    row_sign = ((w_exc != 0.0).any(axis=2).astype(np.int32)
+                | (2 * (w_inh != 0.0).any(axis=2)).astype(np.int32))
+    return w_exc, w_inh, row_delay, row_sign
+
+
+@pytest.mark.parametrize("n_post", [7, 0])
+def test_lane_params_delivery_rows_bit_for_bit(n_post):
+    """One compiled pass gives the NumPy expressions' bits: +0.0 / -0.0 fills, NaN kept in
+    w_inh, rows of one sign, all-zero rows, mixed and shared delays."""
+    from neuroevo.sim.lanes import lane_params
+    rng = np.random.default_rng(5)
+    w = rng.choice([-1.5, -0.0, 0.0, 0.7, 2.0, np.nan], size=(3, 6, n_post))
+    if n_post:
+        w[0, 0] = 0.0                      # an all-zero row
+        w[0, 1] = np.abs(w[0, 1]) + 0.1    # excitatory only
+        w[1, 2] = -np.abs(w[1, 2]) - 0.1   # inhibitory only
+    d = rng.integers(1, 4, size=(3, 6, n_post)).astype(np.int32)
+    if n_post:
+        d[0, :3] = 2                       # rows with one shared delay
+    enc = genomes.make_encoding("direct")
+    net = enc.decode(enc.random_genomes(np.random.default_rng(0), 3))._replace(w=w, delay=d)
+    lp = lane_params(net, 2)
+    for got, exp in zip((lp.w_exc, lp.w_inh, lp.row_delay, lp.row_sign), _delivery_rows_numpy(w, d)):
+        assert got.dtype == exp.dtype and got.shape == exp.shape
+        assert np.array_equal(got.view(np.uint8), np.ascontiguousarray(exp).view(np.uint8))
+    if n_post:
+        assert (lp.row_delay == 0).any() and (lp.row_delay == 2).any()
+        assert set(np.unique(lp.row_sign)) == {0, 1, 2, 3}
