@@ -174,11 +174,22 @@ RECRUITMENT_SCHEMA: dict = {
 _RECRUITMENT_VALIDATOR = jsonschema.Draft202012Validator(RECRUITMENT_SCHEMA)
 
 
-def _normalise_recruitment(gen: int, rec: Mapping[str, Any]) -> dict:
+def _normalise_recruitment(gen: int, rec: Mapping[str, Any], checked: dict | None = None) -> dict:
+    """The message, schema-checked.  ``checked``: the ``task`` / ``probe`` parts validated
+    before (updated here); a part equal to the one checked last (a genome met again:
+    elitism keeps a best for many generations) is not walked by the validator again."""
     msg = to_jsonable({**dict(rec), "generation": int(gen)})
-    errors = sorted(_RECRUITMENT_VALIDATOR.iter_errors(msg), key=str)
+    light = msg
+    if checked is not None:
+        light = dict(msg)
+        for part in ("task", "probe"):
+            if part in msg and msg[part] is not None and checked.get(part) == msg[part]:
+                light[part] = None  # the same value as a message that passed: nothing new to check
+    errors = sorted(_RECRUITMENT_VALIDATOR.iter_errors(light), key=str)
     if errors:
         raise ValueError(f"run log recruitment of generation {gen}: {errors[0].message}")
+    if checked is not None:
+        checked.update({part: msg[part] for part in ("task", "probe") if part in msg})
     return msg
 
 
@@ -374,6 +385,7 @@ class RunLogWriter:
                  rebuild: Callable[[int], tuple[Mapping, Mapping] | None] | None = None) -> None:
         p = Path(path)
         self.path = runlog_path(p) if p.is_dir() else p
+        self._checked_parts: dict = {}   # the recruitment parts validated last
         self.config = to_jsonable(dict(resolved_config))
         self.last_generation: int | None = None
         #: why the old log could not be read at all (it was rebuilt), or None
@@ -466,7 +478,8 @@ class RunLogWriter:
                              f"the last logged generation {self.last_generation}")
         s = _normalise_stats(gen, stats)
         b = _normalise_best(gen, best)
-        r = None if recruitment is None else _normalise_recruitment(gen, recruitment)
+        r = None if recruitment is None else _normalise_recruitment(gen, recruitment,
+                                                                      self._checked_parts)
         t = gen * NS_PER_GENERATION
         try:
             self._w.write(TOPIC_STATS, s, t, jsonable=True)    # the _normalise_* are to_jsonable's

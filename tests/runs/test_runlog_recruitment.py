@@ -71,6 +71,17 @@ def test_schema_refuses_a_bad_message(tmp_path):
     bad["task"]["muscle2"]["pulse_share"]["S"] = "much"
     with pytest.raises(ValueError):
         w.write_generation(0, *_gen(0), recruitment=bad)
+    # a part equal to one that passed is not walked again, but everything else still is
+    w.write_generation(0, *_gen(0), recruitment=_rec(0))
+    again = _rec(0)
+    again["index"] = "seven"                     # the same parts, a bad field beside them
+    with pytest.raises(ValueError, match="recruitment of generation 2"):
+        w.write_generation(2, *_gen(2), recruitment=again)
+    changed = _rec(0)
+    changed["probe"]["muscle1"]["rho"] = "high"  # a part that differs is checked
+    with pytest.raises(ValueError, match="recruitment of generation 2"):
+        w.write_generation(2, *_gen(2), recruitment=changed)
+    w.write_generation(2, *_gen(2), recruitment=_rec(0))
     w.close()
 
 
