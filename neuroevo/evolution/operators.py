@@ -50,15 +50,36 @@ __all__ = ["Individual", "fitness_class", "make_individuals", "genes_of", "fits_
            "py_random_state", "seeded_py_state", "THREAD_RANDOM"]
 
 
-class _ThreadRandom:
+class _ThreadRandom(threading.local):
     """Stands in for the ``random`` module: the active :class:`PyRandom`'s generator
-    in this thread, else the global ``random`` module."""
+    in this thread, else the global ``random`` module.
 
-    _local = threading.local()
+    A ``threading.local``: in each thread its attributes are the bound methods of that
+    thread's current source (:data:`BOUND`: every method DEAP's operators and this
+    module call), so a draw is a C-level attribute lookup and a direct call.  (A
+    ``__getattr__`` per draw made ``engine: deap`` 4.4x slower at population 1000:
+    1.2 s against 0.27 s a generation.)  Any other name goes to the current source.
+    """
 
-    def __getattr__(self, name):
-        rng = getattr(_ThreadRandom._local, "rng", None)
-        return getattr(random if rng is None else rng, name)
+    #: the methods looked up directly (the rest through ``__getattr__``)
+    BOUND = ("random", "gauss", "randint", "randrange", "choice", "sample", "shuffle",
+             "uniform")
+
+    def __init__(self):
+        self.rng = None             # this thread's active generator (None: the global module)
+        self._bind(random)
+
+    def _bind(self, source) -> None:
+        for name in self.BOUND:
+            setattr(self, name, getattr(source, name))
+
+    def use(self, rng) -> None:
+        """Draw from ``rng`` (a ``random.Random``; None: the global module) in this thread."""
+        self.rng = rng
+        self._bind(random if rng is None else rng)
+
+    def __getattr__(self, name):   # only names not bound above
+        return getattr(random if self.rng is None else self.rng, name)
 
 
 #: What DEAP's operator modules and this module draw from (see the module docstring).
@@ -147,13 +168,13 @@ class PyRandom:
     def __enter__(self):
         self._rng = random.Random()
         self._rng.setstate(self.state)
-        self._outer = getattr(_ThreadRandom._local, "rng", None)
-        _ThreadRandom._local.rng = self._rng
+        self._outer = THREAD_RANDOM.rng
+        THREAD_RANDOM.use(self._rng)
         return self
 
     def __exit__(self, *exc):
         self.state = self._rng.getstate()
-        _ThreadRandom._local.rng = self._outer
+        THREAD_RANDOM.use(self._outer)
         self._rng = self._outer = None
         return False
 
