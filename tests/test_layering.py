@@ -23,7 +23,7 @@ first; a module may import its own layer and the ones below, never above:
 Besides: no import cycle among the units of the table (a package, or a module placed
 apart like ``neuroevo.analysis.recruitment``; modules of one package may import each
 other lazily), and the kernels (``plant``, ``genomes``,
-``neuroevo.sim.closed_loop``, ``neuroevo.sim.lockstep``, ``neuroevo.sim.lanes``) import nothing of config, evolution, runs, view or the CLI.
+``neuroevo.sim.closed_loop``, ``neuroevo.sim.lockstep``, ``neuroevo.sim.lanes``, ``neuroevo.sim.block_network``) import nothing of config, evolution, runs, view or the CLI.
 """
 import ast
 import pathlib
@@ -47,7 +47,8 @@ LAYERS = [
     ("neuroevo.cli", "neuroevo.bench"),
 ]
 
-KERNELS = ("plant", "genomes", "neuroevo.sim.closed_loop", "neuroevo.sim.lockstep", "neuroevo.sim.lanes")
+KERNELS = ("plant", "genomes", "neuroevo.sim.closed_loop", "neuroevo.sim.lockstep", "neuroevo.sim.lanes",
+           "neuroevo.sim.block_network")
 KERNEL_FORBIDDEN = ("neuroevo.config", "neuroevo.evolution", "neuroevo.runs", "neuroevo.view",
                     "neuroevo.cli", "neuroevo.bench", "neuroevo.backends")
 

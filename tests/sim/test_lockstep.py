@@ -239,7 +239,7 @@ def test_evaluate_refuses_unknown_kernel():
 _DELIVER_BOUNDS = r'''
 import numpy as np, sys
 from numba import njit
-from neuroevo.sim.lockstep import _deliver
+from neuroevo.sim.block_network import _deliver
 from neuroevo.sim.lanes import NI, I_ALIVE, I_K
 width = int(sys.argv[1])
 n_in, n_post, n_pop, L = 19, 16, 1, 4          # no interneurons: n_pre = n_in
