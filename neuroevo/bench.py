@@ -95,9 +95,14 @@ def _spawn(experiment, overrides, cache_dir, run_dir, kernel=None) -> dict:
     raise RuntimeError("bench child printed no result")
 
 
+def _generation_s(t: dict) -> float:
+    """Seconds of one generation's timing record (every part but its number)."""
+    return sum(v for k, v in t.items() if k != "gen")
+
+
 def _summarise(r: dict) -> dict:
     ts = r["timings"][1:] or r["timings"]
-    tot = [sum(v for k, v in t.items() if k != "gen") for t in ts]
+    tot = [_generation_s(t) for t in ts]
     outside = [t["vary_s"] + t["select_s"] + t["log_s"] + t["ckpt_s"] for t in ts]
     s_gen = sum(tot) / len(tot)
     return {"s_per_generation": s_gen,
@@ -149,8 +154,7 @@ def main(quick: bool = False, skip_cold: bool = False, kernel: str | None = None
                 full = _spawn(demo, {}, cache, tmp / "demo-full", kernel)
                 row["demo_full_run_s"] = time.perf_counter() - t0
                 row["demo_full_generations"] = len(full["timings"])
-                row["demo_full_generation_s_sum"] = sum(
-                    sum(v for k, v in t.items() if k != "gen") for t in full["timings"])
+                row["demo_full_generation_s_sum"] = sum(map(_generation_s, full["timings"]))
                 print(f"demo, all {row['demo_full_generations']} generations warm: "
                       f"{row['demo_full_run_s']:.1f} s from spawn to the end "
                       f"({row['demo_full_generation_s_sum']:.1f} s in the generations)", flush=True)
