@@ -49,13 +49,20 @@ import json
 import os
 import pathlib
 import sys
-import threading
 import time
 import uuid
-from typing import Any, Callable, Optional
+from typing import Callable, Optional
 
 from core.errors import UserError
+from neuroevo.study.common import _RUN_LOCK, _atomic_json, _worker_threads
+from neuroevo.study.analysis import (  # noqa: F401 (re-exported: the per-run analysis)
+    PERMUTATION_ALPHA, _trim, default_analyzer, permutation_summary,
+)
 from neuroevo.study.schema import ResolvedStudy, load_study, study_hash
+from neuroevo.study.side_jobs import (  # noqa: F401 (re-exported: baselines, random sample)
+    RANDOM_SAMPLE, RANDOM_SEED, _timed, _timed_all, baseline_job, random_job, run_side_jobs,
+    side_jobs,
+)
 
 __all__ = ["run_study", "resume_study", "execute_job", "default_analyzer", "load_resolved",
            "run_folder", "analysis_file", "STUDY_RESOLVED", "StudyResult", "permutation_summary",
@@ -67,8 +74,6 @@ TIMINGS = "timings.json"
 FORMAT = "neuroevo-study"
 VERSION = 1
 
-#: one run at a time per (worker) process
-_RUN_LOCK = threading.Lock()
 
 
 def run_folder(out, condition: str, seed: int) -> pathlib.Path:
@@ -79,12 +84,6 @@ def analysis_file(out, condition: str, seed: int) -> pathlib.Path:
     return pathlib.Path(out) / "analysis" / condition / f"seed_{int(seed)}.json"
 
 
-def _atomic_json(path: pathlib.Path, obj: Any) -> None:
-    from neuroevo.runs.checkpoint import atomic_write_bytes
-    path.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_bytes(path, (json.dumps(obj, indent=1, allow_nan=False) + "\n").encode())
-
-
 @contextlib.contextmanager
 def _study_lock(out: pathlib.Path):
     """One writer per study folder (``neuroevo.runs.lock``; each run folder is locked
@@ -92,326 +91,6 @@ def _study_lock(out: pathlib.Path):
     from neuroevo.runs.lock import run_lock
     with run_lock(out):
         yield out
-
-
-# ---------------------------------------------------------------------------
-# analysis of one run (the hook to neuroevo.analysis.analyze)
-# ---------------------------------------------------------------------------
-_KEEP_MUSCLE = ("rho", "rho_null_975", "rho_p", "concordance", "n_pairs", "pulse_share",
-                "rate_Hz", "duty", "min_c0_ratio", "time_below_0p9_s", "switches_per_s",
-                "substitutions_per_s", "force_cv", "force_mean_N", "recruited", "threshold_N",
-                "threshold_fraction", "unit_types")
-
-
-def _trim(result: Optional[dict]) -> Optional[dict]:
-    """The figures a study needs from an ``analyze_run`` result (JSON-ready)::
-
-        {"muscle1": {...}, "muscle2": {...},   # on the probe (keys _KEEP_MUSCLE);
-                                               # without a probe: on the run's task
-         "probe_cost": x, "task_cost": x, "task_terms": {...},
-         "task": {"muscle1": {...}, "muscle2": {...}}, "genome": {...}}
-
-    (``analyze_run`` puts the probe's figures under ``"probe"`` and the run's own
-    task's under ``"task"``; a result without a probe keeps only the task's.)"""
-    if result is None:
-        return None
-
-    def muscles(part):
-        out = {}
-        for m in ("muscle1", "muscle2"):
-            d = (part or {}).get(m)
-            if isinstance(d, dict):
-                out[m] = {k: d[k] for k in _KEEP_MUSCLE if k in d}
-        return out
-
-    probe, task = result.get("probe"), result.get("task")
-    out: dict = dict(muscles(probe if isinstance(probe, dict) else task))
-    out["probe_cost"] = probe.get("cost") if isinstance(probe, dict) else None
-    out["task_cost"] = task.get("cost") if isinstance(task, dict) else None
-    out["task_terms"] = task.get("terms") if isinstance(task, dict) else None
-    out["task"] = muscles(task)
-    g = result.get("genome") or {}
-    out["genome"] = {k: g[k] for k in ("source", "generation", "index", "genes_sha256", "n_genes",
-                                       "encoding") if k in g}    # no paths: folders move
-    if result.get("permutations"):          # only with the test on: files stay as they were
-        out["permutations"] = permutation_summary(result["permutations"])
-    return json.loads(json.dumps(out, default=_jsonable))
-
-
-#: a run's evolved assignment "beats" the random reassignments when its p is at most this
-PERMUTATION_ALPHA = 0.05
-
-
-def permutation_summary(perm: dict) -> dict:
-    """The study's figures of Dideriksen et al.'s test (``analyze_genome(...,
-    permutations=K)["permutations"]``: costs on the run's task, lower is better)::
-
-        {"k", "seed", "thresholds_from", "original_cost",
-         "size_order_cost", "size_order_delta",     # the size-ordered reassignment
-         "random_costs": [K], "random_cost_median", "random_delta_median",
-         "n_random_at_or_below",                    # random reassignments costing <= the original
-         "p",          # (1 + n_random_at_or_below) / (K + 1): one-sided permutation p that the
-                       # evolved assignment is better than a random one (1 when none is better)
-         "beats"}      # p <= PERMUTATION_ALPHA (possible only with K >= 19)
-
-    ``p`` counts ties as not better (a permutation that leaves the genome as it was, e.g.
-    among identical motoneurons, costs the same bits), so it is 1 when every
-    reassignment costs the same as the original."""
-    orig = float(perm["original_cost"])
-    rc = [float(r["cost"]) for r in perm["random"]]
-    k = len(rc)
-    n_le = sum(1 for c in rc if c <= orig)
-    p = (1 + n_le) / (k + 1)
-    so = perm["size_order"]
-    return {"k": k, "seed": int(perm["seed"]), "thresholds_from": perm["thresholds_from"],
-            "original_cost": orig, "size_order_cost": float(so["cost"]),
-            "size_order_delta": float(so["delta"]), "random_costs": rc,
-            "random_cost_median": float(perm["random_cost_median"]),
-            "random_delta_median": float(perm["random_delta_median"]),
-            "n_random_at_or_below": n_le, "p": p, "beats": bool(p <= PERMUTATION_ALPHA)}
-
-
-def _jsonable(x):
-    import numpy as np
-    if isinstance(x, np.generic):
-        return x.item()
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    return str(x)
-
-
-def _log_records(run_dir: pathlib.Path) -> tuple[Optional[dict], list]:
-    """``(generation 0's /generation/best message, [/generation/recruitment messages])``
-    of a finished run's log, decoding only those (the full reader parses every
-    generation's genes: 5x slower); falls back to ``runlog.read_generations``."""
-    from neuroevo.runs import runlog
-    from neuroevo.runs.mcap_json import restore_nonfinite
-    path = runlog.runlog_path(run_dir)
-    if not path.is_file():
-        return None, []
-    try:
-        from mcap.reader import make_reader
-        best0, recs = None, []
-        with open(path, "rb") as fh:
-            for _s, ch, msg in make_reader(fh).iter_messages(    # file order: no heap;
-                    topics=[runlog.TOPIC_BEST, "/generation/recruitment"],  # sorted below
-                    log_time_order=False):
-                if ch.topic == runlog.TOPIC_BEST:
-                    if best0 is None:
-                        best0 = restore_nonfinite(json.loads(msg.data))
-                else:
-                    recs.append(restore_nonfinite(json.loads(msg.data)))
-        if best0 is not None and int(best0.get("generation", -1)) != 0:
-            raise ValueError("first best is not generation 0")
-        recs.sort(key=lambda r: int(r["generation"]))
-        return best0, recs
-    except Exception:  # noqa: BLE001 - an unfinished or unusual log: the full reader
-        gens = runlog.read_generations(run_dir)
-        best0 = next((dict(g["best"], generation=0) for g in gens if g["generation"] == 0), None)
-        return best0, [dict(g["recruitment"], generation=g["generation"]) for g in gens
-                       if isinstance(g.get("recruitment"), dict)]
-
-
-def _from_record(rec: dict, probe: Optional[str]) -> Optional[dict]:
-    """A run-log recruitment record in the trimmed form of :func:`_trim` (the summary keys
-    only), or None when it lacks the probe the study measures on."""
-    part = rec.get("probe") if probe is not None else rec.get("task")
-    if not isinstance(part, dict) or (probe is not None and part.get("name") != probe):
-        return None
-    out = {m: part[m] for m in ("muscle1", "muscle2") if isinstance(part.get(m), dict)}
-    out["task"] = {m: rec["task"][m] for m in ("muscle1", "muscle2")} \
-        if isinstance(rec.get("task"), dict) else {}
-    out.update(probe_cost=None, task_cost=None, task_terms=None,
-               genome={"source": "run log", "generation": int(rec["generation"]),
-                       "index": int(rec.get("index", 0)), "genes_sha256": rec.get("genes_sha256")})
-    return out
-
-
-def _series(records: list, probe: Optional[str]) -> Optional[dict]:
-    """rho of each generation's best from the run log's recruitment records (on the probe,
-    or on the task without one): ``{"generation": [...], "muscle1": [...], "muscle2": [...]}``."""
-    gens, rho = [], {"muscle1": [], "muscle2": []}
-    for rec in records:
-        part = rec.get("probe") if probe is not None else rec.get("task")
-        gens.append(int(rec["generation"]))
-        for m in rho:
-            v = part.get(m, {}).get("rho") if isinstance(part, dict) else None
-            rho[m].append(v if isinstance(v, (int, float)) else None)
-    return {"generation": gens, **rho} if gens else None
-
-
-def default_analyzer(run_dir, probe: Optional[str], permutations: int = 0) -> Optional[dict]:
-    """``{"final", "gen0", "series"}`` of a finished run folder.
-
-    ``final``: ``neuroevo.analysis.analyze.analyze_genome`` of the run's best genome
-    (the newest checkpoint's hall-of-fame best, on the task episodes of the generation
-    that first logged it, with its index: what ``analyze_run(run_dir)`` measures) on
-    ``probe`` (None: on the run's own task episodes only), trimmed (:func:`_trim`);
-    ``permutations`` K > 0 adds Dideriksen et al.'s test (``analyze_genome(...,
-    permutations=K, seed=the run's seed)``: the K reassigned genomes evaluated as one
-    population; :func:`permutation_summary`).
-    ``gen0``: generation 0's best, from the run log's recruitment record of generation
-    0 (the same metrics, computed during the run: ``neuroevo.analysis.genlog``), or
-    analysed here when the log has none.  ``series``: rho of every generation's best
-    (:func:`_series`)."""
-    from neuroevo.analysis.analyze import analyze_genome
-    import numpy as np
-    from neuroevo.runs import checkpoint as ck
-    from neuroevo.runs import runlog
-    from neuroevo.runs.run import load_run_config
-    run_dir = pathlib.Path(run_dir)
-    cfg = load_run_config(run_dir)
-    meta, arrays, _ = ck.load_latest(run_dir)
-    best = np.asarray(arrays["hof_genes"][0], dtype=np.float64)
-    sha = runlog.genes_sha256(best)
-    best0, records = _log_records(run_dir)
-    gen, index = int(meta["generation"]), 0
-    for r in records:                       # where the run log first logged the best
-        if r.get("genes_sha256") == sha:
-            gen, index = int(r["generation"]), int(r.get("index", 0))
-            break
-    final = _trim(analyze_genome(cfg, best, probe=probe, generation=gen, index=index,
-                                 permutations=int(permutations), seed=int(cfg.seed),
-                                 source={"source": "checkpoint"}))
-    rec0 = next((r for r in records if int(r["generation"]) == 0), None)
-    gen0 = _from_record(rec0, probe) if rec0 is not None else None
-    if gen0 is None and best0 is not None and "genes" in best0:
-        gen0 = _trim(analyze_genome(cfg, np.asarray(best0["genes"], dtype=np.float64),
-                                    probe=probe, generation=0, index=int(best0.get("index", 0)),
-                                    source={"source": "generation"}))
-    return {"final": final, "gen0": gen0, "series": _series(records, probe)}
-
-
-# ---------------------------------------------------------------------------
-# baselines and the random-genome sample (small jobs beside the runs)
-# ---------------------------------------------------------------------------
-#: random genomes measured on the probe for the generation-0 check, and their seed
-RANDOM_SAMPLE = 40
-RANDOM_SEED = 20261215
-
-
-def baseline_job(run_dict: dict, name: str, genes: Optional[list], probe: Optional[str]) -> dict:
-    """``{"genes", "analysis"}`` of baseline ``name`` (``neuroevo.analysis.baselines``; or
-    the given ``genes`` of a genome file) in the experiment ``run_dict``, on ``probe``."""
-    import numpy as np
-    from neuroevo.analysis.analyze import analyze_genome
-    from neuroevo.config import validate_dict
-    cfg = validate_dict(dict(run_dict, backend={"name": "local", "threads": _worker_threads()}),
-                        f"baseline {name}")
-    if genes is None:
-        from neuroevo.analysis.baselines import make_baseline
-        g = np.asarray(make_baseline(name, cfg), dtype=np.float64)
-    else:
-        g = np.asarray(genes, dtype=np.float64)
-    with _RUN_LOCK:
-        a = analyze_genome(cfg, g, probe=probe, source={"source": "baseline", "name": name})
-    return {"genes": g.tolist(), "analysis": _trim(a)}
-
-
-def random_job(run_dict: dict, probe: Optional[str], k: int = RANDOM_SAMPLE,
-               seed: int = RANDOM_SEED) -> dict:
-    """``k`` genomes drawn as generation 0 draws them (``encoding.random_genomes``, uniform
-    within the gene bounds; numpy Generator seeded with ``seed``), unselected, measured
-    on ``probe`` (None: the experiment's own task, generation 0's episodes): their rho
-    is the encoding's own and should centre on 0.
-
-    One traced evaluation of all ``k`` (``neuroevo.evaluate(..., trace_individuals=all)``),
-    then ``recruitment_metrics`` per genome with the probe's windows, episodes
-    aggregated by ``aggregate_episodes``: what ``analyze_genome`` computes for each."""
-    import numpy as np
-    import neuroevo
-    from neuroevo.analysis.analyze import aggregate_episodes, resolve_probe
-    from neuroevo.analysis.recruitment import recruitment_metrics, unit_sizes
-    from neuroevo.config import resolve_encoding, resolve_plant, validate_dict
-    from neuroevo.sim.episode_trace import episode_trace
-    from neuroevo.sim.evaluate import task_plant
-    threads = _worker_threads()
-    cfg = validate_dict(dict(run_dict, backend={"name": "local", "threads": threads}),
-                        "random sample")
-    plant_params = resolve_plant(cfg)
-    enc = resolve_encoding(cfg, plant_params)
-    genes = enc.random_genomes(np.random.default_rng(int(seed)), int(k))
-    pr = resolve_probe(probe) if probe is not None else None
-    if pr is not None:
-        task = pr["task"]
-        win = [None if w is None else (float(w[0]), float(w[1]))
-               for w in (pr["hold_window_s"], pr["threshold_window_s"])]
-    else:
-        task = cfg.task
-        win = [(float(task.settle_s), float(task.duration_s)), None]
-    with _RUN_LOCK:
-        m = neuroevo.evaluate(genes, enc, task, plant_params, cfg.seed, 0,
-                              trace_individuals=list(range(int(k))))
-    params = task_plant(task, plant_params)
-    c0, fmax = unit_sizes(params)
-    recs = []
-    for r in range(int(k)):
-        tr = m.trace[r]
-        per = [recruitment_metrics(episode_trace(tr, e, params=params, dt_s=tr["dt_s"]),
-                                   c0_nominal=c0, f_max_N=fmax, hold_window=win[0],
-                                   threshold_window=win[1]) for e in range(m.n_episodes)]
-        agg = aggregate_episodes(per)
-        recs.append(json.loads(json.dumps(
-            {mm: {kk: agg[mm][kk] for kk in _KEEP_MUSCLE if kk in agg[mm]}
-             for mm in ("muscle1", "muscle2")}, default=_jsonable)))
-    return {"k": int(k), "seed": int(seed), "probe": probe, "genomes": recs}
-
-
-def _timed(fn, *args):
-    """``(result, seconds)`` of ``fn(*args)`` (a side job, in this process or a worker)."""
-    t0 = time.perf_counter()
-    r = fn(*args)
-    return r, time.perf_counter() - t0
-
-
-def _timed_all(calls: list) -> list:
-    """``[(result, seconds)]`` of every ``(fn, args)`` of ``calls``, one after another: all
-    the side jobs of a study as one task (one worker, one scheduling round trip)."""
-    return [_timed(fn, *args) for fn, args in calls]
-
-
-def run_side_jobs(out, rs: ResolvedStudy) -> float:
-    """Run the missing side jobs here, one after another; returns their seconds."""
-    total = 0.0
-    for fn, args, write in side_jobs(pathlib.Path(out), rs):
-        r, dt = _timed(fn, *args)
-        write(r)
-        total += dt
-    return total
-
-
-def side_jobs(out: pathlib.Path, rs: ResolvedStudy) -> list[tuple]:
-    """The small jobs a study still needs: ``[(fn, args, writer)]``; ``writer(result)``
-    stores a result in the study folder.  Baselines and the random sample, each once."""
-    ref = rs.run_dict(rs.study.reference, rs.study.seeds[0])
-    jobs = []
-    for name, b in rs.baselines.items():
-        target = out / "analysis" / "baselines" / f"{name}.json"
-        if target.is_file():
-            continue
-        genes = None
-        if b["kind"] == "file":
-            from genomes import io as gio
-            genes = [float(x) for x in gio.load_genome(b["ref"]).genes]
-
-        def write(res, name=name, target=target):
-            from genomes import io as gio
-            from neuroevo.config import resolve_encoding, resolve_plant, validate_dict
-            cfg = validate_dict(ref, "baseline")
-            gfile = out / "baselines" / f"{name}.json"
-            gfile.parent.mkdir(parents=True, exist_ok=True)
-            import numpy as np
-            gio.save_genome(gfile, resolve_encoding(cfg, resolve_plant(cfg)),
-                            np.asarray(res["genes"], dtype=np.float64),
-                            metadata={"baseline": name})
-            a = res["analysis"]
-            _atomic_json(target, {"name": name, "genome": str(gfile.relative_to(out)),
-                                  "analysis": a, "cost": a.get("task_cost") if a else None})
-        jobs.append((baseline_job, (ref, name, genes, rs.study.probe), write))
-    target = out / "analysis" / "random_sample.json"
-    if not target.is_file():
-        jobs.append((random_job, (ref, rs.study.probe), lambda res, t=target: _atomic_json(t, res)))
-    return jobs
 
 
 # ---------------------------------------------------------------------------
@@ -426,14 +105,6 @@ def _run_state(run_dir: pathlib.Path, generations: int) -> str:
     if cks and cks[-1][0] + 1 >= generations and (run_dir / BEST_GENOME).is_file():
         return "done"
     return "partial"
-
-
-def _worker_threads() -> Optional[int]:
-    try:
-        from distributed import get_worker
-        return max(1, int(get_worker().state.nthreads))
-    except Exception:  # noqa: BLE001 - not in a worker
-        return None
 
 
 def execute_job(job: dict, analyzer: Optional[Callable] = None) -> dict:
