@@ -8,8 +8,8 @@ those of ``STUDY``), and timed:
 - ``setup_s``: validating the study file (every condition) and making the
   jobs, with the forkserver of the workers started first (as ``run_study``);
 - ``cluster_start_s``: the ``LocalCluster`` of N single-threaded workers;
-- ``analysis_sum_s``: each run's analysis (``inspect_run`` and
-  ``default_analyzer`` on the probe), one task per run on the workers;
+- ``analysis_sum_s``: each run's analysis (``neuroevo.study.run.analyse_job``, into
+  a temporary folder), one task per run on the workers;
 - ``side_jobs_s``: the baselines and the random-genome sample, one task;
 - ``report_s``: the report, written on the workers
   (``neuroevo.study.run._report_on``) into a copy of the folder's analysis.
@@ -37,13 +37,16 @@ _HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path[:] = [p for p in sys.path if os.path.abspath(p or os.curdir) != _HERE]
 
 
-def _analyse(run_dir: str, probe, permutations: int) -> float:
+def _analyse(job: dict) -> float:
+    """Seconds of ``neuroevo.study.run.analyse_job`` on one finished run (what a study's
+    task does after its run: the config is validated before, as there)."""
     import time as _t
-    from neuroevo.runs.run import inspect_run
-    from neuroevo.study.run import default_analyzer
+    from neuroevo.config import validate_dict
+    from neuroevo.study.run import analyse_job
+    cfg = validate_dict(dict(job["config"], backend={"name": "local", "threads": 1}, output=None),
+                        job["condition"])
     t = _t.perf_counter()
-    inspect_run(run_dir)
-    default_analyzer(run_dir, probe, **({"permutations": permutations} if permutations else {}))
+    analyse_job(job, cfg)
     return _t.perf_counter() - t
 
 
@@ -75,8 +78,9 @@ def main(argv=None) -> int:
     client = Client(cluster, set_as_default=False)
     start = time.perf_counter() - t1
     try:
-        futs = [client.submit(_analyse, str(R.run_folder(done, j["condition"], j["seed"])),
-                              j["probe"], j["permutations"], pure=False) for j in jobs]
+        futs = [client.submit(_analyse, dict(j, run_dir=str(R.run_folder(done, j["condition"],
+                                                                          j["seed"]))),
+                              pure=False) for j in jobs]
         sj = R.side_jobs(tmp, rs)
         sf = client.submit(R._timed_all, [(fn, args) for fn, args, _w in sj], pure=False,
                            priority=-1)

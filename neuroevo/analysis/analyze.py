@@ -171,6 +171,7 @@ def _evaluate_costs(genes2d, encoding, task, plant_params, seed, generation, ind
 
 
 def analyze_genome(cfg, genes, *, probe: Any = "ramp", permutations: int = 0, seed: int = 0,
+                   permutation_probe_costs: bool = True,
                    generation: int = 0, index: int = 0, logged_fitness: Any = None,
                    source: Mapping | None = None, keep_traces: bool = False) -> dict:
     """The recruitment analysis of one genome (module docstring; keys in docs/recruitment.md).
@@ -179,6 +180,8 @@ def analyze_genome(cfg, genes, *, probe: Any = "ramp", permutations: int = 0, se
     probe: a :data:`PROBES` name, a probe dict, or None (no probe).
     permutations: K >= 0 random reassignments (0: no permutation test).
     seed: seed of the random reassignments (``numpy.random.default_rng(seed)``).
+    permutation_probe_costs: also evaluate the reassigned genomes on the probe (their
+    ``"probe_cost"`` / ``"probe_delta"``; False: left out, the task costs alone).
     generation, index: the task episodes (``task.make_episodes(cfg.seed,
     generation)``) and the global individual index (encoder noise) to evaluate with.
     logged_fitness: the fitness a run log recorded for it (then ``task.matches``
@@ -263,7 +266,7 @@ def analyze_genome(cfg, genes, *, probe: Any = "ramp", permutations: int = 0, se
         costs = _evaluate_costs(genes_p, encoding, task, plant_params, cfg.seed, generation,
                                 index, cfg.fitness)
         pcosts = None
-        if out["probe"] is not None:
+        if out["probe"] is not None and permutation_probe_costs:
             pcosts = _evaluate_costs(genes_p, encoding, pr["task"], plant_params, PROBE_SEED, 0, 0,
                                      cfg.fitness)
 

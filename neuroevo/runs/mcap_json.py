@@ -25,7 +25,9 @@ Public API
 - ``dumps(message) -> bytes``: compact JSON; numpy scalars/arrays are turned into
   Python numbers/lists; non-finite floats become the strings ``"NaN"``,
   ``"Infinity"``, ``"-Infinity"`` (strict JSON has no such numbers);
-  ``restore_nonfinite(obj)`` maps those strings back to floats.
+  ``restore_nonfinite(obj)`` maps those strings back to floats;
+  ``loads(data)`` is ``restore_nonfinite(json.loads(data))``, without the walk when
+  the bytes cannot hold such a string.
 
 Times are integers in nanoseconds (the MCAP convention).
 """
@@ -91,6 +93,23 @@ def restore_nonfinite(obj: Any) -> Any:
         return [restore_nonfinite(v) for v in obj]
     if isinstance(obj, str) and obj in _NONFINITE:
         return _NONFINITE[obj]
+    return obj
+
+
+#: a JSON text holds one of the strings "NaN", "Infinity", "-Infinity" only if it holds
+#: one of these bytes: the quoted names as ``dumps`` (any ``json.dumps``) writes them, or
+#: a ``\\u`` escape, with which another writer could spell them
+_NONFINITE_MARKS = (b'"NaN"', b'Infinity"', b"\\u")
+
+
+def loads(data: bytes | bytearray | memoryview) -> Any:
+    """``restore_nonfinite(json.loads(data))`` of UTF-8 JSON bytes; the walk is skipped
+    when none of :data:`_NONFINITE_MARKS` occurs in them (a message without a
+    non-finite value: most of a run log), which gives the same object."""
+    b = bytes(data)
+    obj = json.loads(b)
+    if any(mark in b for mark in _NONFINITE_MARKS):
+        return restore_nonfinite(obj)
     return obj
 
 

@@ -47,12 +47,17 @@ BEST_GENOME = "best_genome.json"
 
 
 class RunResult:
-    """What a finished (or stopped) run leaves: the evolution and its timings."""
+    """What a finished (or stopped) run leaves: the evolution and its timings.
+    ``recruitment``: with ``start_run(..., keep_recruitment=True)``, the run log's
+    ``/generation/recruitment`` messages of every generation, as written
+    (``runlog.RunLogWriter.kept_recruitment``); else None."""
 
-    def __init__(self, run_dir: pathlib.Path, evo: Evolution, timings: list[dict]):
+    def __init__(self, run_dir: pathlib.Path, evo: Evolution, timings: list[dict],
+                 recruitment: Optional[list[dict]] = None):
         self.run_dir = run_dir
         self.evo = evo
         self.timings = timings
+        self.recruitment = recruitment
 
 
 def _write_error(exc: OSError, path) -> UserError:
@@ -347,7 +352,8 @@ def _finish(run_dir, cfg, encoding, evo, backend, writer, progress, on_generatio
     finally:
         backend.close()
     _write_best(run_dir, encoding, evo)
-    return RunResult(run_dir, evo, timings)
+    return RunResult(run_dir, evo, timings,
+                     recruitment=None if writer is None else writer.kept_recruitment)
 
 
 def _writer(run_dir: pathlib.Path, cfg: ExperimentConfig, resume: bool, keep_up_to=None,
@@ -415,12 +421,15 @@ def _bounds(encoding):
 # ---------------------------------------------------------------------------
 def start_run(cfg: ExperimentConfig, run_dir=None, *, progress: Optional[bool] = None,
               encoding=None, evaluator=None, log: bool = True,
-              on_generation: Optional[Callable] = None) -> RunResult:
+              on_generation: Optional[Callable] = None,
+              keep_recruitment: bool = False) -> RunResult:
     """Start a new run of ``cfg`` in ``run_dir`` (default ``cfg.run_dir``).
 
     Holds the run folder's lock (:func:`neuroevo.runs.lock.run_lock`) throughout;
     SIGINT/SIGTERM checkpoint the last complete generation and raise
-    :class:`RunInterrupted`.
+    :class:`RunInterrupted`.  ``keep_recruitment``: the result also holds the
+    recruitment messages the run logged (``RunResult.recruitment``; a study's analysis
+    reads them from there instead of from the log).
     """
     run_dir = pathlib.Path(run_dir if run_dir is not None else cfg.run_dir)
     _refuse_existing(run_dir)
@@ -432,7 +441,7 @@ def start_run(cfg: ExperimentConfig, run_dir=None, *, progress: Optional[bool] =
         _refuse_existing(run_dir)          # again, now that no other writer can be under way
         clean_leftovers(run_dir)
         return _fresh_in(run_dir, cfg, progress, encoding, spec, initial, evaluator, log,
-                         on_generation, sig)
+                         on_generation, sig, keep_recruitment=keep_recruitment)
 
 
 def _refuse_existing(run_dir: pathlib.Path) -> None:
@@ -442,7 +451,7 @@ def _refuse_existing(run_dir: pathlib.Path) -> None:
 
 
 def _fresh_in(run_dir, cfg, progress, encoding, spec, initial, evaluator, log, on_generation,
-              sig) -> RunResult:
+              sig, keep_recruitment: bool = False) -> RunResult:
     """Run ``cfg`` from generation 0 in ``run_dir`` (locked; a log already there is replaced)."""
     import neuroevo.backends as backends
     backend = backends.make_backend(cfg.backend, spec, evaluator=evaluator)
@@ -455,6 +464,8 @@ def _fresh_in(run_dir, cfg, progress, encoding, spec, initial, evaluator, log, o
         evo = Evolution.from_config(cfg, lower, upper, encoding.random_genomes,
                                     backend.evaluate, initial_genes=initial)
         writer = _writer(run_dir, cfg, resume=False) if log else None
+        if writer is not None and keep_recruitment:
+            writer.kept_recruitment = []
     except BaseException:
         backend.close()
         raise
@@ -538,12 +549,14 @@ def resume_run(run_dir, *, generations: Optional[int] = None, force: bool = Fals
         return _finish(run_dir, cfg, encoding, evo, backend, writer, progress, on_generation, sig)
 
 
-def inspect_run(run_dir, warn: Optional[Callable[[str], None]] = None) -> dict:
-    """Summary of a run's newest valid checkpoint (what ``neuroevo inspect --json`` prints)."""
+def inspect_run(run_dir, warn: Optional[Callable[[str], None]] = None,
+                latest: Optional[tuple] = None) -> dict:
+    """Summary of a run's newest valid checkpoint (what ``neuroevo inspect --json`` prints).
+    ``latest``: that checkpoint, ``checkpoint.load_latest(run_dir)``, when already loaded."""
     run_dir = pathlib.Path(run_dir)
     if not run_dir.is_dir():
         raise UserError(f"{run_dir}: no such run folder")
-    meta, arrays, path = ck.load_latest(run_dir, warn=warn)
+    meta, arrays, path = ck.load_latest(run_dir, warn=warn) if latest is None else latest
     st = meta["state"]
     hof = arrays["hof_genes"]
     best = hof[0]

@@ -388,6 +388,10 @@ class RunLogWriter:
         self._checked_parts: dict = {}   # the recruitment parts validated last
         self.config = to_jsonable(dict(resolved_config))
         self.last_generation: int | None = None
+        #: when a list (set by the caller), every ``/generation/recruitment`` message this
+        #: writer logs is appended to it, as written (``to_jsonable`` form: non-finite
+        #: values as the strings "NaN", "Infinity", "-Infinity")
+        self.kept_recruitment: list[dict] | None = None
         #: why the old log could not be read at all (it was rebuilt), or None
         self.problem: str | None = None
         #: generations written again by ``rebuild`` (missing from the old log), ascending
@@ -491,6 +495,8 @@ class RunLogWriter:
         except OSError as exc:
             raise OSError(exc.errno, exc.strerror, str(self.path)) from None
         self.last_generation = gen
+        if r is not None and self.kept_recruitment is not None:
+            self.kept_recruitment.append(r)
 
     def close(self) -> None:
         """Write the summary and footer and close the file (idempotent).

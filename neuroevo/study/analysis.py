@@ -95,7 +95,7 @@ def _log_records(run_dir: pathlib.Path) -> tuple[Optional[dict], list]:
     of a finished run's log, decoding only those (the full reader parses every
     generation's genes: 5x slower); falls back to ``runlog.read_generations``."""
     from neuroevo.runs import runlog
-    from neuroevo.runs.mcap_json import restore_nonfinite
+    from neuroevo.runs.mcap_json import loads
     path = runlog.runlog_path(run_dir)
     if not path.is_file():
         return None, []
@@ -108,9 +108,9 @@ def _log_records(run_dir: pathlib.Path) -> tuple[Optional[dict], list]:
                     log_time_order=False):
                 if ch.topic == runlog.TOPIC_BEST:
                     if best0 is None:
-                        best0 = restore_nonfinite(json.loads(msg.data))
+                        best0 = loads(msg.data)
                 else:
-                    recs.append(restore_nonfinite(json.loads(msg.data)))
+                    recs.append(loads(msg.data))
         if best0 is not None and int(best0.get("generation", -1)) != 0:
             raise ValueError("first best is not generation 0")
         recs.sort(key=lambda r: int(r["generation"]))
@@ -124,7 +124,10 @@ def _log_records(run_dir: pathlib.Path) -> tuple[Optional[dict], list]:
 
 def _from_record(rec: dict, probe: Optional[str]) -> Optional[dict]:
     """A run-log recruitment record in the trimmed form of :func:`_trim` (the summary keys
-    only), or None when it lacks the probe the study measures on."""
+    only), or None when it lacks the probe the study measures on.  ``rec`` as read from
+    the log or as written (non-finite values as strings: restored here)."""
+    from neuroevo.runs.mcap_json import restore_nonfinite
+    rec = restore_nonfinite(rec)
     part = rec.get("probe") if probe is not None else rec.get("task")
     if not isinstance(part, dict) or (probe is not None and part.get("name") != probe):
         return None
@@ -139,18 +142,22 @@ def _from_record(rec: dict, probe: Optional[str]) -> Optional[dict]:
 
 def _series(records: list, probe: Optional[str]) -> Optional[dict]:
     """rho of each generation's best from the run log's recruitment records (on the probe,
-    or on the task without one): ``{"generation": [...], "muscle1": [...], "muscle2": [...]}``."""
+    or on the task without one): ``{"generation": [...], "muscle1": [...], "muscle2": [...]}``;
+    records as read or as written (a non-finite rho as a string: restored here)."""
+    from neuroevo.runs.mcap_json import restore_nonfinite
     gens, rho = [], {"muscle1": [], "muscle2": []}
     for rec in records:
         part = rec.get("probe") if probe is not None else rec.get("task")
         gens.append(int(rec["generation"]))
         for m in rho:
-            v = part.get(m, {}).get("rho") if isinstance(part, dict) else None
+            v = restore_nonfinite(part.get(m, {}).get("rho")) if isinstance(part, dict) else None
             rho[m].append(v if isinstance(v, (int, float)) else None)
     return {"generation": gens, **rho} if gens else None
 
 
-def default_analyzer(run_dir, probe: Optional[str], permutations: int = 0) -> Optional[dict]:
+def default_analyzer(run_dir, probe: Optional[str], permutations: int = 0, *,
+                     cfg=None, latest: Optional[tuple] = None,
+                     records: Optional[list] = None) -> Optional[dict]:
     """``{"final", "gen0", "series"}`` of a finished run folder.
 
     ``final``: ``neuroevo.analysis.analyze.analyze_genome`` of the run's best genome
@@ -163,18 +170,30 @@ def default_analyzer(run_dir, probe: Optional[str], permutations: int = 0) -> Op
     ``gen0``: generation 0's best, from the run log's recruitment record of generation
     0 (the same metrics, computed during the run: ``neuroevo.analysis.genlog``), or
     analysed here when the log has none.  ``series``: rho of every generation's best
-    (:func:`_series`)."""
+    (:func:`_series`).
+
+    ``cfg`` (the run's ``ExperimentConfig``) and ``latest`` (``checkpoint.load_latest(run_dir)``)
+    save reading them again when the caller has them (``execute_job``), and so does
+    ``records``, the run's ``/generation/recruitment`` messages of every generation as
+    it wrote them (``RunResult.recruitment``; when they do not run from generation 0 to
+    the checkpoint's, the log is read).  The permuted
+    genomes are evaluated on the run's task only (their probe costs are not part of
+    the study's figures)."""
     from neuroevo.analysis.analyze import analyze_genome
     import numpy as np
     from neuroevo.runs import checkpoint as ck
     from neuroevo.runs import runlog
     from neuroevo.runs.run import load_run_config
     run_dir = pathlib.Path(run_dir)
-    cfg = load_run_config(run_dir)
-    meta, arrays, _ = ck.load_latest(run_dir)
+    cfg = load_run_config(run_dir) if cfg is None else cfg
+    meta, arrays, _ = ck.load_latest(run_dir) if latest is None else latest
     best = np.asarray(arrays["hof_genes"][0], dtype=np.float64)
     sha = runlog.genes_sha256(best)
-    best0, records = _log_records(run_dir)
+    given = bool(records) and ([int(r["generation"]) for r in records]
+                               == list(range(int(meta["generation"]) + 1)))
+    best0 = None
+    if not given:
+        best0, records = _log_records(run_dir)
     gen, index = int(meta["generation"]), 0
     for r in records:                       # where the run log first logged the best
         if r.get("genes_sha256") == sha:
@@ -182,9 +201,12 @@ def default_analyzer(run_dir, probe: Optional[str], permutations: int = 0) -> Op
             break
     final = _trim(analyze_genome(cfg, best, probe=probe, generation=gen, index=index,
                                  permutations=int(permutations), seed=int(cfg.seed),
+                                 permutation_probe_costs=False,
                                  source={"source": "checkpoint"}))
     rec0 = next((r for r in records if int(r["generation"]) == 0), None)
     gen0 = _from_record(rec0, probe) if rec0 is not None else None
+    if gen0 is None and given:              # generation 0's best genes, from the log
+        best0, _ = _log_records(run_dir)
     if gen0 is None and best0 is not None and "genes" in best0:
         gen0 = _trim(analyze_genome(cfg, np.asarray(best0["genes"], dtype=np.float64),
                                     probe=probe, generation=0, index=int(best0.get("index", 0)),

@@ -50,18 +50,33 @@ def _summary(res) -> None:
         print(f"report: {res.out / 'study.md'}, {res.out / 'study.json'}")
 
 
+def _early_forkserver(dask) -> None:
+    """Start the local workers' forkserver before the rest of the study code is imported:
+    its preload is the longest part of a study's start."""
+    if dask and not dask.get("scheduler"):
+        from neuroevo.study.common import start_forkserver
+        start_forkserver()
+
+
 def cmd_run(args) -> int:
+    from neuroevo.study.common import process_age_s
+    dask = _dask(args)
+    _early_forkserver(dask)
     from neuroevo.study.run import run_study
-    res = run_study(args.study, args.out, dask=_dask(args), threads=_threads(args),
-                    progress=args.progress, report=not args.no_report)
+    res = run_study(args.study, args.out, dask=dask, threads=_threads(args),
+                    progress=args.progress, report=not args.no_report, before_s=process_age_s())
     _summary(res)
     return 0
 
 
 def cmd_resume(args) -> int:
+    from neuroevo.study.common import process_age_s
+    dask = _dask(args)
+    _early_forkserver(dask)
     from neuroevo.study.run import resume_study
-    res = resume_study(args.dir, dask=_dask(args), threads=_threads(args),
-                       progress=args.progress, report=not args.no_report)
+    res = resume_study(args.dir, dask=dask, threads=_threads(args),
+                       progress=args.progress, report=not args.no_report,
+                       before_s=process_age_s())
     _summary(res)
     return 0
 

@@ -54,7 +54,10 @@ import uuid
 from typing import Callable, Optional
 
 from core.errors import UserError
-from neuroevo.study.common import _RUN_LOCK, _atomic_json, _worker_threads
+from neuroevo.study.common import (  # noqa: F401 (WORKER_PRELOAD re-exported)
+    _RUN_LOCK, WORKER_PRELOAD, _atomic_json, _worker_threads,
+    start_forkserver as _start_forkserver,
+)
 from neuroevo.study.analysis import (  # noqa: F401 (re-exported: the per-run analysis)
     PERMUTATION_ALPHA, _trim, default_analyzer, permutation_summary,
 )
@@ -107,6 +110,44 @@ def _run_state(run_dir: pathlib.Path, generations: int) -> str:
     return "partial"
 
 
+def analyse_job(job: dict, cfg, analyzer: Optional[Callable] = None,
+                records: Optional[list] = None) -> None:
+    """Write ``job["analysis_file"]`` for the finished run ``job["run_dir"]`` (``cfg``: its
+    validated ``ExperimentConfig``), unless the file already holds the analysis of the
+    run's current best on the job's probe and permutations.  The newest checkpoint is
+    loaded once, for the summary and for :func:`default_analyzer`; ``records``: the
+    run's recruitment messages as it logged them (``RunResult.recruitment`` of a run
+    made in this task), given to :func:`default_analyzer` in place of the run log's."""
+    from neuroevo.runs.checkpoint import load_latest
+    from neuroevo.runs.run import inspect_run
+    analyzer = analyzer or default_analyzer
+    run_dir = pathlib.Path(job["run_dir"])
+    afile = pathlib.Path(job["analysis_file"])
+    latest = load_latest(run_dir)
+    info = inspect_run(run_dir, latest=latest)
+    old = None
+    if afile.is_file():
+        try:
+            old = json.loads(afile.read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError):
+            old = None
+    perms = int(job.get("permutations") or 0)
+    if not (old and old.get("best_genome_sha256") == info["best_genome_sha256"]
+            and old.get("generation") == info["generation"] and old.get("probe") == job["probe"]
+            and int(old.get("permutations") or 0) == perms):
+        kw = {"permutations": perms} if perms else {}
+        if analyzer is default_analyzer:    # what this task has loaded already
+            kw.update(cfg=cfg, latest=latest, records=records)
+        rec = analyzer(run_dir, job["probe"], **kw)
+        _atomic_json(afile, {
+            "condition": job["condition"], "seed": int(job["seed"]),
+            "generation": info["generation"], "best_fitness": info["best_fitness"],
+            "best_terms": info["best_terms"], "best_genome_sha256": info["best_genome_sha256"],
+            "evaluations": info["evaluations"], "probe": job["probe"],
+            **({"permutations": perms} if perms else {}),
+            "analysis": rec})
+
+
 def execute_job(job: dict, analyzer: Optional[Callable] = None) -> dict:
     """Run (or resume, or leave alone) one run folder of a study, then analyse it once.
 
@@ -115,8 +156,7 @@ def execute_job(job: dict, analyzer: Optional[Callable] = None) -> dict:
     ``{"condition", "seed", "status" ("ran" | "resumed" | "done"), "run_s", "analysis_s",
     "wall" ([begin, end] epoch seconds of the whole task), "pid"}``."""
     from neuroevo.config import config_hash, validate_dict
-    from neuroevo.runs.run import inspect_run, load_run_config, resume_run, start_run
-    analyzer = analyzer or default_analyzer
+    from neuroevo.runs.run import load_run_config, resume_run, start_run
     wall0 = time.time()
     run_dir = pathlib.Path(job["run_dir"])
     threads = job.get("threads")
@@ -134,8 +174,9 @@ def execute_job(job: dict, analyzer: Optional[Callable] = None) -> dict:
             if config_hash(there) != config_hash(cfg) or there.generations != cfg.generations:
                 raise UserError(f"{run_dir}: holds another experiment than the study's "
                                 f"{label} (start the study in a new folder)")
+        records = None
         if state == "absent":
-            start_run(cfg, run_dir, progress=False)
+            records = start_run(cfg, run_dir, progress=False, keep_recruitment=True).recruitment
             status = "ran"
         elif state == "partial":
             resume_run(run_dir, backend=backend, progress=False)
@@ -143,26 +184,7 @@ def execute_job(job: dict, analyzer: Optional[Callable] = None) -> dict:
         else:
             status = "done"
         t1 = time.perf_counter()
-        afile = pathlib.Path(job["analysis_file"])
-        info = inspect_run(run_dir)
-        old = None
-        if afile.is_file():
-            try:
-                old = json.loads(afile.read_text(encoding="utf-8"))
-            except (OSError, json.JSONDecodeError):
-                old = None
-        perms = int(job.get("permutations") or 0)
-        if not (old and old.get("best_genome_sha256") == info["best_genome_sha256"]
-                and old.get("generation") == info["generation"] and old.get("probe") == job["probe"]
-                and int(old.get("permutations") or 0) == perms):
-            rec = analyzer(run_dir, job["probe"], **({"permutations": perms} if perms else {}))
-            _atomic_json(afile, {
-                "condition": job["condition"], "seed": int(job["seed"]),
-                "generation": info["generation"], "best_fitness": info["best_fitness"],
-                "best_terms": info["best_terms"], "best_genome_sha256": info["best_genome_sha256"],
-                "evaluations": info["evaluations"], "probe": job["probe"],
-                **({"permutations": perms} if perms else {}),
-                "analysis": rec})
+        analyse_job(job, cfg, analyzer, records)
         t2 = time.perf_counter()
     return {"condition": job["condition"], "seed": int(job["seed"]), "status": status,
             "run_s": t1 - t0, "analysis_s": t2 - t1, "wall": [wall0, time.time()],
@@ -297,23 +319,6 @@ def _run_local(jobs, bar, analyzer, side, out, rs) -> tuple[list[dict], float]:
         bar.update(1)
     side_s = run_side_jobs(out, rs) if side else 0.0
     return res, side_s
-
-
-#: the forkserver's preload: the modules every study worker needs, imported once there
-#: (``neuroevo.study.worker_preload``) instead of in each worker on its first task
-WORKER_PRELOAD = ("neuroevo.study.worker_preload",)
-
-
-def _start_forkserver() -> None:
-    """Start the forkserver of :func:`_local_cluster` now, if it is not running: it imports
-    :data:`WORKER_PRELOAD` in its own process (about 1.5 s) while this one validates the
-    study, instead of after.  Idempotent; the server ends with this process."""
-    import multiprocessing
-    if "forkserver" not in multiprocessing.get_all_start_methods():
-        return                                  # (not on Windows: spawned workers there)
-    from multiprocessing import forkserver
-    multiprocessing.get_context("forkserver").set_forkserver_preload(list(WORKER_PRELOAD))
-    forkserver.ensure_running()
 
 
 def _local_cluster(n: int):
@@ -482,14 +487,16 @@ def _execute(out: pathlib.Path, rs: ResolvedStudy, command: str, t_start: float,
 
 def run_study(study_path, out, *, dask: Optional[dict] = None, threads: Optional[int] = None,
               progress: Optional[bool] = None, analyzer: Optional[Callable] = None,
-              report: bool = True) -> StudyResult:
+              report: bool = True, before_s: float = 0.0) -> StudyResult:
     """Validate ``study_path``, then run every (condition, seed) into ``out`` (module docstring).
 
     ``dask``: None (local, one run after another), ``{"workers": N}`` or
     ``{"scheduler": "tcp://HOST:PORT"}``.  ``threads``: numba threads of each
     local run (None: all cores).  ``analyzer(run_dir, probe[, permutations=K]) -> dict | None``
-    replaces :func:`default_analyzer` (tests)."""
-    t_start = time.perf_counter()
+    replaces :func:`default_analyzer` (tests).  ``before_s``: seconds this process spent
+    on the study before the call (the CLI: since the process started), counted in the
+    study's time and its set-up."""
+    t_start = time.perf_counter() - before_s
     if dask and not dask.get("scheduler"):
         _start_forkserver()                 # the workers' imports, beside the validation
     rs = load_study(study_path)             # every condition validated here, before any run
@@ -513,9 +520,11 @@ def run_study(study_path, out, *, dask: Optional[dict] = None, threads: Optional
 
 def resume_study(out, *, dask: Optional[dict] = None, threads: Optional[int] = None,
                  progress: Optional[bool] = None, analyzer: Optional[Callable] = None,
-                 report: bool = True, warn: Optional[Callable[[str], None]] = None) -> StudyResult:
-    """Finish what is missing in the study folder ``out`` (same bits as an uninterrupted study)."""
-    t_start = time.perf_counter()
+                 report: bool = True, warn: Optional[Callable[[str], None]] = None,
+                 before_s: float = 0.0) -> StudyResult:
+    """Finish what is missing in the study folder ``out`` (same bits as an uninterrupted
+    study); ``before_s`` as for :func:`run_study`."""
+    t_start = time.perf_counter() - before_s
     if dask and not dask.get("scheduler"):
         _start_forkserver()
     warn = warn or (lambda m: print(m, file=sys.stderr, flush=True))

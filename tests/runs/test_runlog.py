@@ -255,3 +255,20 @@ def test_to_jsonable_array_fast_path_matches_the_element_walk():
         assert got == walk(a.tolist())
         assert json.dumps(got) == json.dumps(walk(a.tolist()))  # 1 and 1.0 print differently
         assert dumps({"a": a}) == dumps(to_jsonable({"a": a}), jsonable=True)
+
+
+def test_loads_skips_the_nonfinite_walk_only_where_it_cannot_matter():
+    """``mcap_json.loads`` equals ``restore_nonfinite(json.loads(...))`` on texts with
+    and without non-finite strings, and on one that spells "NaN" with a \\u escape (as
+    another JSON writer may), where a bytes check on the plain names alone would miss it."""
+    from neuroevo.runs.mcap_json import dumps, loads, restore_nonfinite
+    texts = [dumps({"a": [1.0, math.nan], "b": {"c": -math.inf, "d": "x"}}),
+             dumps({"a": [1.0, 2.5], "b": {"c": 3, "d": "Infinity is far"}}),
+             b'{"a":"\\u004eaN","b":["-\\u0049nfinity"]}',
+             b'{"Infinity":1,"k":"NaN"}']
+    for t in texts:
+        want = restore_nonfinite(json.loads(t))
+        got = loads(t)
+        assert json.dumps(got, sort_keys=True) == json.dumps(want, sort_keys=True)
+    got = loads(texts[2])
+    assert math.isnan(got["a"]) and got["b"] == [-math.inf]

@@ -228,3 +228,22 @@ def test_permutations_change_the_study_hash_only_when_on(tmp_path):
     h00 = study_hash(parse_study(STUDY.format(extra="permutations: 0\n"), "s", folder=tmp_path))
     h5 = study_hash(parse_study(STUDY.format(extra="permutations: 5\n"), "s", folder=tmp_path))
     assert h0 == h00 != h5
+
+
+def test_probe_costs_of_the_reassignments_can_be_left_out():
+    """A study reports the reassignments' task costs only, so its analyzer asks for no
+    probe costs (``permutation_probe_costs=False``): the same task costs and summary,
+    bit for bit, as with them, and no probe figures in the rows."""
+    cfg = _cfg()
+    pp, enc = _objects(cfg)
+    g = enc.random_genomes(np.random.default_rng(3), 1)[0]
+    on = analyze_genome(cfg, g, probe="ramp", permutations=5, seed=2)["permutations"]
+    off = analyze_genome(cfg, g, probe="ramp", permutations=5, seed=2,
+                         permutation_probe_costs=False)["permutations"]
+    assert all("probe_cost" in r for r in on["random"] + [on["size_order"]])
+    assert not any("probe_cost" in r or "probe_delta" in r
+                   for r in off["random"] + [off["size_order"]])
+    strip = lambda r: {k: v for k, v in r.items() if not k.startswith("probe_")}  # noqa: E731
+    assert [strip(r) for r in on["random"]] == off["random"]
+    assert strip(on["size_order"]) == off["size_order"]
+    assert permutation_summary(on) == permutation_summary(off)

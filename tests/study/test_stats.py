@@ -153,3 +153,20 @@ def test_bootstrap_by_its_steps_same_bits_as_scipy():
         assert np.float64(got["ci95"]).tobytes() == want.tobytes(), (x, got, want)
         checked += 1
     assert checked > 50
+
+
+def test_row_medians_same_bits_as_numpy_median():
+    """The bootstrap's row medians (a sort) are ``np.median``'s to the bit: odd and even
+    row lengths, ties, infinities, and signed zeros (which go to ``np.median``)."""
+    import warnings
+    rng = np.random.default_rng(11)
+    pool = np.array([-0.0, 0.0, 1.0, -1.0, np.inf, -np.inf, 0.5, 2.0, -3.0])
+    for trial in range(400):
+        n = int(rng.integers(1, 14))
+        a = rng.normal(size=(64, n)) if trial % 3 == 0 else rng.choice(pool, size=(64, n))
+        if trial % 5 == 1:
+            a = a[~(a == 0).any(axis=1)]    # no zeros: the sort path itself
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")            # inf - inf in both
+            want, got = np.median(a, axis=-1), st._row_medians(a)
+        assert got.tobytes() == want.tobytes(), a

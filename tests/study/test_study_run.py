@@ -106,6 +106,63 @@ def test_runs_are_ordinary_run_folders(finished, capsys):
     capsys.readouterr()
 
 
+def test_analysis_from_the_task_config_equals_one_read_from_the_folder(finished):
+    """A study's task hands its validated config and loaded checkpoint to the analyzer
+    (``analyse_job``); the analysis file must hold what ``default_analyzer`` computes
+    from the run folder alone (its own config, its newest checkpoint), bit for bit."""
+    from neuroevo.study.run import default_analyzer
+    _study, out, _res = finished
+    for c, s in (("heavy", 3), ("nodesens", 2)):
+        got = json.loads((out / "analysis" / c / f"seed_{s}.json").read_text())["analysis"]
+        again = default_analyzer(out / "runs" / c / f"seed_{s}", None)
+        assert json.dumps(got, sort_keys=True) == json.dumps(again, sort_keys=True), (c, s)
+
+
+def test_analysis_from_the_records_a_run_kept_equals_one_read_from_its_log(tmp_path,
+                                                                          monkeypatch):
+    """On a probe, a run made in the study's task hands the analysis the recruitment
+    messages it logged (``RunResult.recruitment``) instead of the log being read back:
+    generation 0's figures and rho over generations must be the log's, bit for bit."""
+    from neuroevo.study import analysis
+    from neuroevo.study.run import default_analyzer
+    _log_records = analysis._log_records
+    reads = []
+    monkeypatch.setattr(analysis, "_log_records", lambda rd: reads.append(rd) or _log_records(rd))
+    d = tmp_path / "def"
+    d.mkdir()
+    (d / "base.yaml").write_text(BASE.format(gens=3))
+    (d / "study.yaml").write_text(STUDY.replace("probe: null", "probe: ramp").format(seeds="[1, 2]")
+                                  .replace("  heavy: {plant.mass_kg: 0.08}\n", ""))
+    run_study(d / "study.yaml", tmp_path / "out", progress=False, report=False)
+    assert reads == []                          # (the study ran in this process)
+    for c, s in (("a", 1), ("nodesens", 2)):
+        rd = tmp_path / "out" / "runs" / c / f"seed_{s}"
+        _b0, recs = _log_records(rd)
+        assert len(recs) == 3 and all(isinstance(r.get("probe"), dict) for r in recs)
+        got = json.loads((tmp_path / "out" / "analysis" / c / f"seed_{s}.json").read_text())
+        again = default_analyzer(rd, "ramp")
+        assert got["analysis"]["gen0"]["genome"]["source"] == "run log"
+        assert json.dumps(got["analysis"], sort_keys=True) == json.dumps(again, sort_keys=True)
+
+
+def test_series_and_generation_0_restore_nonfinite_strings():
+    """A record as a run wrote it holds a non-finite rho as the string "NaN"; as read
+    back, as the float.  Both give the same series and generation-0 figures."""
+    from neuroevo.study.analysis import _from_record, _series
+
+    def rec(g, rho):
+        return {"generation": g, "index": 0, "genes_sha256": "x", "task": None,
+                "probe": {"name": "ramp", "muscle1": {"rho": rho}, "muscle2": {"rho": 0.5}}}
+    written = [rec(0, "NaN"), rec(1, 0.25), rec(2, "-Infinity")]
+    read = [rec(0, float("nan")), rec(1, 0.25), rec(2, float("-inf"))]
+    a, b = _series(written, "ramp"), _series(read, "ramp")
+    assert json.dumps(a) == json.dumps(b) == json.dumps(
+        {"generation": [0, 1, 2], "muscle1": [float("nan"), 0.25, float("-inf")],
+         "muscle2": [0.5, 0.5, 0.5]})
+    assert json.dumps(_from_record(written[0], "ramp")) == json.dumps(_from_record(read[0], "ramp"))
+    assert np.isnan(_from_record(written[0], "ramp")["muscle1"]["rho"])
+
+
 def test_report_contract_and_numbers(finished):
     study, out, res = finished
     rep = json.loads((out / "study.json").read_text())
