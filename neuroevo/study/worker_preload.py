@@ -6,8 +6,14 @@ forkserver imports it once, and every worker forked from it starts with the
 modules imported and numba's typing and target registries built, instead of
 doing that on its first task (about 1.5-2 s per worker, measured, plus 0.4 s
 on the first kernel call).  It also fills the cache of rho's exact
-permutation null for the default plant's unit mix (0.1 s), and loads
-matplotlib (Agg) with its fonts for the report's plots (0.4-0.7 s).
+permutation null for the default plant's unit mix (0.1 s).
+
+It holds what the runs and their analyses need, nothing for the report:
+the forkserver's import is the longest part of a study's start, and the
+workers wait for it.  ``scipy.stats`` (0.7 s) and matplotlib with its fonts
+(0.5 s) are imported by the two report tasks at the end, at once, on two
+workers (measured on a 4-run study: cluster start 1.8-2.1 s -> 0.95-1.1 s,
+report 0.8-0.9 s -> 1.3-1.5 s).
 
 Nothing here starts a thread or runs a kernel, so forking after it is safe,
 and nothing here decides a result: a worker forked from it computes the same
@@ -18,7 +24,6 @@ from __future__ import annotations
 import distributed  # noqa: F401
 import mcap.reader  # noqa: F401
 import numpy as np
-import scipy.stats  # noqa: F401
 
 import neuroevo.analysis.analyze  # noqa: F401
 import neuroevo.analysis.baselines  # noqa: F401
@@ -31,13 +36,6 @@ import neuroevo.study.run  # noqa: F401
 
 
 def _warm() -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    fig = plt.figure(figsize=(1, 1))           # the font cache and the text engine loaded
-    fig.text(0.5, 0.5, "x")
-    fig.canvas.draw()
-    plt.close(fig)
     from numba.core.registry import cpu_target
     cpu_target.typing_context.refresh()
     cpu_target.target_context.refresh()

@@ -1,5 +1,7 @@
-"""The study's Dask workers start warm: forked from a forkserver that imported what they
-need (``neuroevo.study.worker_preload``), with no kernel run and no thread started there."""
+"""The study's Dask workers start warm: forked from a forkserver that imported what the
+runs need (``neuroevo.study.worker_preload``), with no kernel run and no thread started
+there, and nothing for the report only (scipy.stats, matplotlib: the workers wait for
+the forkserver's import)."""
 import sys
 
 from neuroevo.study.run import _local_cluster
@@ -25,5 +27,4 @@ def test_workers_forked_warm():
     assert len(states) == 2 and len({s["pid"] for s in states}) == 2
     for s in states:
         assert s["preloaded"], s
-        assert s["modules"] == ["neuroevo.runs.run", "neuroevo.analysis.analyze", "scipy.stats",
-                                "matplotlib.pyplot"], s
+        assert s["modules"] == ["neuroevo.runs.run", "neuroevo.analysis.analyze"], s
