@@ -9,7 +9,10 @@ those of ``STUDY``), and timed:
   jobs, with the forkserver of the workers started first (as ``run_study``);
 - ``cluster_start_s``: the ``LocalCluster`` of N single-threaded workers;
 - ``analysis_sum_s``: each run's analysis (``neuroevo.study.run.analyse_job``, into
-  a temporary folder), one task per run on the workers;
+  a temporary folder), one task per run on the workers.  It reads each run's
+  recruitment records from its log (about 50 ms a 500-generation run), which a
+  study does not: there the run made in the same task hands them over
+  (``RunResult.recruitment``), so this part is an upper bound;
 - ``side_jobs_s``: the baselines and the random-genome sample, one task;
 - ``report_s``: the report, written on the workers
   (``neuroevo.study.run._report_on``) into a copy of the folder's analysis.
