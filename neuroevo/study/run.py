@@ -348,8 +348,9 @@ def _local_cluster(n: int):
 def _report_on(client, out: pathlib.Path) -> dict:
     """The report written by two tasks at once on the cluster's (idle, warm) workers: the
     statistics and files (``write_report(out, plots=False)``) and the plots
-    (``neuroevo.study.report.write_plots``); the same files as ``write_report(out)``."""
-    from neuroevo.study.report import write_plots, write_report
+    (``neuroevo.study.plots.write_plots``); the same files as ``write_report(out)``."""
+    from neuroevo.study.plots import write_plots
+    from neuroevo.study.report import write_report
     files = client.submit(write_report, str(out), False, pure=False,
                           key=f"study-report-{uuid.uuid4().hex[:8]}")
     plots = client.submit(write_plots, str(out), pure=False,
