@@ -5,12 +5,16 @@
 #   change the answer?  (docs/science.md, "Results")
 # Run: neuroevo study run experiments/studies/recruitment_long.yaml --out /work/study_out_1000
 #        --backend dask --workers 2 --progress
-# Takes: 1176 s (19.6 min) on the shared 2-core machine (2026-12-15, with the fast test
-#   tier running beside it for 5 of those minutes); 4.1 % outside the runs.
-# Result: as at 500 generations (docs/science.md): 0 of 40 seeds with size order in
-#   muscle 1 (rho medians -0.29 to -0.44, the one-late-unit tie pattern); the
-#   desensitization penalty keeps the lowest FR C0 ratio at 0.95 (error only 0.51) by
-#   lower rates; steadiness lowers the force CV 0.114 -> 0.100; errors about 0.01 rad.
+# Takes: 570 s (9.5 min) on the quiet 2-core machine (2026-12-15 15:52, after the Dask
+#   determinism fix, the lockstep kernel and the study's fixed costs cut); 0.96 % outside
+#   the runs.  (The pre-fix run, 1176 s with tests beside it, is described in
+#   docs/science.md.)
+# Result (results/recruitment_long/study.md; docs/science.md): as at 500 generations:
+#   0 of 40 seeds with size order in muscle 1 (rho medians -0.29 to -0.43, the
+#   one-late-unit tie pattern); the desensitization penalty keeps the lowest FR C0
+#   ratio at 0.95 (error only 0.52, Holm p 0.003) by lower rates, with a less steady
+#   force (CV 0.108 -> 0.161, p 0.009); steadiness (CV 0.097, p 0.33) and energy
+#   (0.134, p 0.17) change nothing significant; errors about 0.01 rad.
 name: recruitment_long
 description: recruitment.yaml at 1000 generations.
 base: bases/recruitment_hold.yaml
