@@ -9,7 +9,9 @@ is measured, not this process's compiled code):
   process spawn to the end of generation 0 (interpreter start, imports,
   compilation of every kernel, the generation itself);
 - ``warm``: the same again with that folder now filled: time to first
-  generation from a warm cache;
+  generation from a warm cache (with ``--skip-cold``: from this checkout's own
+  numba cache, the one ``make demo`` fills, after one untimed generation that
+  fills it if it is empty);
 - for the demo (not with ``--quick``): the whole run as ``make demo`` starts it,
   all its generations (200), warm: seconds from spawn to the end of the last
   generation (``demo_full_run_s``; issue 12's target: at most 30 s);
@@ -79,7 +81,11 @@ def _child(spec: dict) -> None:
 
 
 def _spawn(experiment, overrides, cache_dir, run_dir, kernel=None) -> dict:
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache_dir))
+    """Run one case in a fresh subprocess; ``cache_dir`` None: the numba cache every run
+    of this checkout uses (``core.jit``'s folder, or the user's ``NUMBA_CACHE_DIR``)."""
+    env = dict(os.environ)
+    if cache_dir is not None:
+        env["NUMBA_CACHE_DIR"] = str(cache_dir)
     if kernel:
         env["NEUROEVO_KERNEL"] = kernel  # neuroevo.sim.evaluate's default kernel (same bits)
     spec = {"experiment": str(experiment) if experiment else None, "overrides": overrides,
@@ -123,7 +129,10 @@ def main(quick: bool = False, skip_cold: bool = False, kernel: str | None = None
         return _both_kernels(quick, skip_cold)
     demo = _demo_path()
     gens = 2 if quick else 4
-    big = {"generations": 2 if quick else 3, "population": BIG_POP}
+    # 10 generations, 9 timed: one checkpoint among them (generation 9: the interval of
+    # demo.yaml, 10, and the last), as in a long run; with 3 (2 timed) the final
+    # checkpoint fell on every other timed generation
+    big = {"generations": 2 if quick else 10, "population": BIG_POP}
     cases = [("demo", {"generations": gens}, True),
              (f"pop{BIG_POP}", big, True),
              (f"pop{BIG_POP}_deap", {**big, "algorithm.engine": "deap"}, False)]
@@ -131,12 +140,18 @@ def main(quick: bool = False, skip_cold: bool = False, kernel: str | None = None
               "python": sys.version.split()[0]}
     with tempfile.TemporaryDirectory(prefix="neuroevo-bench-") as tmp:
         tmp = pathlib.Path(tmp)
+        filled = False
         for name, ov, cold_too in cases:
             cache = tmp / f"cache-{name}"
             cache.mkdir()
             row = {}
             if not cold_too:       # warm from the previous case's cache
                 cache = tmp / f"cache-pop{BIG_POP}"
+            if skip_cold:          # warm from this checkout's own cache, filled if need be
+                cache = None
+                if not filled:
+                    _spawn(demo, {"generations": 1}, None, tmp / "fill", kernel)
+                    filled = True
             if cold_too and not skip_cold:
                 cold = _spawn(demo, {**ov, "generations": 1}, cache, tmp / f"{name}-cold", kernel)
                 row["cold_first_generation_s"] = cold["first_generation_s"]

@@ -362,7 +362,9 @@ def build_parser() -> argparse.ArgumentParser:
     b = sub.add_parser("bench", help="time to first generation (cold/warm numba cache), "
                        "seconds per generation, share outside the kernel")
     b.add_argument("--quick", action="store_true", help="fewer generations (a smoke run)")
-    b.add_argument("--skip-cold", action="store_true", help="skip the cold-cache subprocess")
+    b.add_argument("--skip-cold", action="store_true",
+                   help="skip the cold-cache subprocess: warm figures from this checkout's own "
+                        "numba cache")
     b.add_argument("--kernel", choices=["lockstep", "pair", "both"], default=None,
                    help="closed-loop kernel of the runs (default lockstep); both: the demo with "
                         "each, interleaved, and their ratio (same bits)")

@@ -233,9 +233,12 @@ class GA(_Base):
         if self.nvar is not None:
             chosen = self.var.sel(fitness_handles(self.fit, self.n_obj), self.n - e)
             idx = np.array([c.fitness.idx for c in chosen], dtype=np.int64)
-            new = self.nvar.var_and(self.genes[idx], self.cxpb, self.mutpb,
-                                    _rng(self.seed, VARY_STREAM, g))
-            return np.ascontiguousarray(np.vstack([self.genes[elite], new]))
+            out = np.empty((self.n, self.n_genes))     # the elite, then the varied children
+            out[:e] = self.genes[elite]
+            np.take(self.genes, idx, axis=0, out=out[e:])
+            self.nvar.var_and(out[e:], self.cxpb, self.mutpb, _rng(self.seed, VARY_STREAM, g),
+                              in_place=True)
+            return out
         inds = make_individuals(self.genes, self.fit, self.n_obj)
         chosen = self.var.sel(inds, self.n - e)
         off = self.var.var_and(chosen, self.cxpb, self.mutpb)

@@ -306,8 +306,10 @@ class NumpyVariation:
         m = self.mut_cfg
         mask = rng.random(x.shape) < m.indpb
         if m.name == "gaussian":                       # tools.mutGaussian
-            noise = rng.standard_normal(x.shape) * (m.sigma * self.span)
-            return np.where(mask, x + noise, x)
+            y = rng.standard_normal(x.shape)
+            y *= m.sigma * self.span                   # the noise, in place
+            y += x                                     # x + noise (IEEE addition commutes)
+            return np.where(mask, y, x)
         if m.name == "polynomial_bounded":             # tools.mutPolynomialBounded
             rand = rng.random(x.shape)
             xl, xu, span = self.lower, self.upper, self.span
@@ -355,9 +357,12 @@ class NumpyVariation:
 
     # ---- DEAP's varAnd / varOr on arrays ------------------------------------------
     def var_and(self, x: np.ndarray, cxpb: float, mutpb: float,
-                rng: np.random.Generator) -> np.ndarray:
-        """Pairs (0,1), (2,3), ... crossed with prob. cxpb, then each row mutated with prob. mutpb."""
-        x = np.array(x, dtype=np.float64)
+                rng: np.random.Generator, *, in_place: bool = False) -> np.ndarray:
+        """Pairs (0,1), (2,3), ... crossed with prob. cxpb, then each row mutated with prob. mutpb.
+        ``in_place``: vary the float64 array ``x`` itself (a caller's fresh copy) and return
+        it, instead of a copy."""
+        if not in_place:
+            x = np.array(x, dtype=np.float64)
         n = x.shape[0]
         npair = n // 2
         do_cx = rng.random(npair) < cxpb
@@ -367,7 +372,7 @@ class NumpyVariation:
         do_mut = rng.random(n) < mutpb
         if do_mut.any():
             x[do_mut] = self.mutate(x[do_mut], rng)
-        return self.clip(x)
+        return np.clip(x, self.lower, self.upper, out=x)
 
     def var_or(self, parents: np.ndarray, lambda_: int, cxpb: float, mutpb: float,
                rng: np.random.Generator) -> np.ndarray:

@@ -346,9 +346,10 @@ def _local_cluster(n: int):
 
 
 def _report_on(client, out: pathlib.Path) -> dict:
-    """The report written by two tasks at once on the cluster's (idle, warm) workers: the
-    statistics and files (``write_report(out, plots=False)``) and the plots
-    (``neuroevo.study.plots.write_plots``); the same files as ``write_report(out)``."""
+    """The report written by two tasks at once on the cluster's idle workers: the
+    statistics and files (``write_report(out, plots=False)``, importing scipy.stats) and
+    the plots (``neuroevo.study.plots.write_plots``, importing matplotlib); the same files
+    as ``write_report(out)``."""
     from neuroevo.study.plots import write_plots
     from neuroevo.study.report import write_report
     files = client.submit(write_report, str(out), False, pure=False,

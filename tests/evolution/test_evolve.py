@@ -240,3 +240,26 @@ def test_numpy_operators(cx, mut):
     # same generator seed, same bits
     assert np.array_equal(nv.var_and(x, 0.7, 0.9, np.random.default_rng(5)),
                           nv.var_and(x, 0.7, 0.9, np.random.default_rng(5)))
+
+
+def test_numpy_gaussian_mutation_is_deaps_formula_on_the_same_draws():
+    """tools.mutGaussian vectorised: with the generator's draws taken in the same order (a
+    uniform per gene for the mask, then a normal per gene), each mutated gene is
+    ``x + z * sigma * span`` and every other gene is ``x``, to the bit; ``var_and``
+    ``in_place`` gives what the copying call gives, in the caller's array."""
+    from neuroevo.evolution.operators import NumpyVariation
+    cfg = parse_experiment("algorithm: {name: ga, engine: numpy, crossover: {name: blend}, "
+                           "mutation: {name: gaussian, sigma: 0.3, indpb: 0.2}}\n")
+    nv = NumpyVariation(cfg.algorithm.crossover, cfg.algorithm.mutation, LOWER, UPPER)
+    x = random_genomes(np.random.default_rng(0), 300)
+    rng = np.random.default_rng(9)
+    u = rng.random(x.shape)
+    z = rng.standard_normal(x.shape)
+    want = np.where(u < 0.2, x + z * (0.3 * (UPPER - LOWER)), x)
+    got = nv.mutate(x, np.random.default_rng(9))
+    assert got.tobytes() == want.tobytes()
+    copy = nv.var_and(x, 0.7, 0.9, np.random.default_rng(5))
+    y = x.copy()
+    same = nv.var_and(y, 0.7, 0.9, np.random.default_rng(5), in_place=True)
+    assert same is y and y.tobytes() == copy.tobytes()
+    assert not np.array_equal(x, y)                 # the copying call left x alone
