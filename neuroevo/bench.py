@@ -24,12 +24,12 @@ Each run writes a real run folder in a temporary directory, with demo.yaml's
 checkpoint interval and the MCAP run log; the numba thread count is numba's
 default (all cores).  The last line printed is one JSON object.
 
-Measured on this 2-core machine (2026-12-12, `neuroevo bench`): demo
-(population 100, 4 x 5 s episodes, engine numpy) cold first generation 13.2 s,
-warm 0.99 s, 0.30 s per generation, 2.9 % outside the kernel; population 1000:
-cold 17.1 s, warm 4.2 s (one generation is ~3 s of kernel), 3.0 s per
-generation, 2.5 % outside the kernel; population 1000 with engine deap: 9.1 %
-outside the kernel (0.26 s of DEAP's per-gene Python loops on 1184-gene genomes).
+Measured on this 2-core machine (2026-12-15, `neuroevo bench --skip-cold`, the
+lockstep kernel; benchmarks/README.md): demo warm first generation 1.1 s, 0.160 s
+per generation, 7.3 % outside the kernel, all 200 generations 28.4 s from spawn to
+end; population 1000: warm 2.6 s, 1.49 s per generation, 4.5 % outside the kernel;
+population 1000 with engine deap: 28.5 % outside the kernel (0.54 s of DEAP's
+per-gene Python loops on 1184-gene genomes).
 Targets (issue 4): <= 5 % outside the kernel at population 1000; warm start < 5 s.
 """
 from __future__ import annotations
