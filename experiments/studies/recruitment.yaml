@@ -20,13 +20,14 @@
 #   size-principle reference controller is measured on the same probe.
 # Run: neuroevo study run experiments/studies/recruitment.yaml --out /work/study_out
 #        --backend dask --workers 2 --progress
-# Takes: 310 s (5.2 min) for the 40 runs of 500 generations on a quiet 2-core machine
-#   (2026-12-15 15:35; the same study took 296-310 s over the afternoon), of which 5.4 s
-#   (1.75 %) outside the runs, counted from the process's start: set-up 0.8 s (0.45 s
-#   of it the CLI's own imports), cluster start 0.6 s, per-run analysis 3.6 s summed
-#   over the runs (1.8 s of the two workers' time; with the Dideriksen test, K = 20),
-#   side jobs 0.3 s, report 1.8 s.  (Earlier the same day: 7.8 s, 2.65 %, outside; the
-#   slower kernel's 662 s study had 7.3-7.7 s outside, about 1.2 %.)
+# Takes: 280 s (4.7 min) for the 40 runs of 500 generations on a quiet 2-core machine
+#   (2026-12-15 16:12, the code of this commit; the same study took 280-310 s over the
+#   afternoon), of which 5.2 s (1.85 %) outside the runs, counted from the process's
+#   start: set-up 1.1 s (0.45 s of it the CLI's own imports), cluster start 0.7 s,
+#   per-run analysis 3.2 s summed over the runs (1.6 s of the two workers' time; with
+#   the Dideriksen test, K = 20), side jobs 0.3 s, report 1.5 s.  (15:35: 310 s, 1.75 %;
+#   earlier the same day 7.8 s, 2.65 %, outside; the slower kernel's 662 s study had
+#   7.3-7.7 s outside, about 1.2 %.)
 #   The budget of the issue (<= 60 min) leaves room for runs 10x longer.
 # Result (docs/science.md; the report: results/recruitment/study.md): no size order
 #   in any condition: in muscle 1, 0 of 40 seeds have rho above the permutation null's
