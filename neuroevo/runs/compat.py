@@ -7,14 +7,18 @@ from core.errors import UserError
 from neuroevo.config import ExperimentConfig, RESULT_NEUTRAL_KEYS, config_hash, resolved_dict
 from neuroevo.runs import checkpoint as ck
 
-__all__ = ["check_compatible"]
+__all__ = ["check_compatible", "json_diff"]
 
 
-def _diff(a, b, prefix="") -> list[str]:
+def json_diff(a, b, prefix: str = "", skip_top=()) -> list[str]:
+    """Where two JSON-like values differ, one ``"dotted.key: old -> new"`` line each (a key
+    only on one side: ``(absent)``), keys in sorted order; ``skip_top``: top-level keys
+    not compared.  Used for a changed experiment (here) and a changed study
+    (``neuroevo.study.run``)."""
     out = []
     if isinstance(a, dict) and isinstance(b, dict):
         for k in sorted(set(a) | set(b)):
-            if not prefix and k in RESULT_NEUTRAL_KEYS:
+            if not prefix and k in skip_top:
                 continue
             p = f"{prefix}{k}"
             if k not in a:
@@ -22,7 +26,7 @@ def _diff(a, b, prefix="") -> list[str]:
             elif k not in b:
                 out.append(f"{p}: {json.dumps(a[k])} -> (absent)")
             else:
-                out.extend(_diff(a[k], b[k], p + "."))
+                out.extend(json_diff(a[k], b[k], p + "."))
     elif a != b:
         out.append(f"{prefix[:-1]}: {json.dumps(a)} -> {json.dumps(b)}")
     return out
@@ -32,7 +36,8 @@ def check_compatible(meta: dict, cfg: ExperimentConfig, force: bool) -> list[str
     """Reasons the checkpoint ``meta`` cannot be resumed under ``cfg`` (raises unless ``force``)."""
     problems = []
     if meta["config_hash"] != config_hash(cfg):
-        changed = _diff(meta["config"], resolved_dict(cfg)) or ["(config hash differs)"]
+        changed = (json_diff(meta["config"], resolved_dict(cfg), skip_top=RESULT_NEUTRAL_KEYS)
+                   or ["(config hash differs)"])
         problems.append("config changed since the checkpoint: " + "; ".join(changed[:4])
                         + (f"; and {len(changed) - 4} more" if len(changed) > 4 else ""))
     cv_old, cv_new = meta["code_version"], ck.code_version()

@@ -231,26 +231,12 @@ def load_resolved(out) -> tuple[ResolvedStudy, str]:
     return rs, meta["hash"]
 
 
-def _study_diff(a: dict, b: dict, prefix: str = "") -> list[str]:
-    out = []
-    if isinstance(a, dict) and isinstance(b, dict):
-        for k in sorted(set(a) | set(b)):
-            if k not in a:
-                out.append(f"{prefix}{k}: (absent) -> {json.dumps(b[k])}")
-            elif k not in b:
-                out.append(f"{prefix}{k}: {json.dumps(a[k])} -> (absent)")
-            else:
-                out.extend(_study_diff(a[k], b[k], f"{prefix}{k}."))
-    elif a != b:
-        out.append(f"{prefix[:-1]}: {json.dumps(a)} -> {json.dumps(b)}")
-    return out
-
-
 def _check_unchanged(rs: ResolvedStudy, h: str, warn: Callable[[str], None]) -> None:
     """Refuse when the study file the study was started from, or its base experiment file,
     now says something else (naming what).  When both files are as they were but the
     resolved experiments differ (the code's defaults changed, e.g. a new key), warn and
     go on with the stored experiments: each run folder checks its own checkpoint."""
+    from neuroevo.runs.compat import json_diff
     if rs.path is None or not rs.path.is_file():
         warn(f"warning: the study file {rs.path} is gone; resuming the stored study")
         return
@@ -263,10 +249,10 @@ def _check_unchanged(rs: ResolvedStudy, h: str, warn: Callable[[str], None]) -> 
         return
     old, new = rs.to_dict(), now.to_dict()
     skip = ("name", "description")
-    mine = _study_diff({k: v for k, v in old["study"].items() if k not in skip},
+    mine = json_diff({k: v for k, v in old["study"].items() if k not in skip},
                        {k: v for k, v in new["study"].items() if k not in skip})
     if old.get("base_data") is not None:
-        mine += [f"base {c}" for c in _study_diff(old["base_data"], new["base_data"] or {})]
+        mine += [f"base {c}" for c in json_diff(old["base_data"], new["base_data"] or {})]
     mine += [f"baselines.{n}: the genome file changed" for n in old["baselines"]
              if n in new["baselines"] and old["baselines"][n].get("sha256")
              != new["baselines"][n].get("sha256")]
@@ -275,7 +261,7 @@ def _check_unchanged(rs: ResolvedStudy, h: str, warn: Callable[[str], None]) -> 
                         f"started: " + "; ".join(mine[:3])
                         + (f"; and {len(mine) - 3} more" if len(mine) > 3 else "")
                         + " (start the changed study in a new --out folder)")
-    changed = _study_diff(old["experiments"], new["experiments"]) or ["(hash differs)"]
+    changed = json_diff(old["experiments"], new["experiments"]) or ["(hash differs)"]
     warn(f"warning: the study file is unchanged but its experiments now resolve differently "
          f"(new code defaults?): {'; '.join(changed[:2])}"
          + (f"; and {len(changed) - 2} more" if len(changed) > 2 else "")

@@ -201,3 +201,18 @@ def test_checkpoint_interval_may_change_on_resume(tmp_path):
     resume_run(tmp_path / "b", generations=5, progress=False)
     _same(tmp_path / "a", tmp_path / "b")
     assert [g for g, _ in ck.list_checkpoints(tmp_path / "b")][-2:] == [3, 4]
+
+
+def test_json_diff_names_every_changed_leaf():
+    """The one diff a changed experiment and a changed study are reported with: dotted
+    keys in sorted order, absent keys named, top-level keys in ``skip_top`` ignored."""
+    from neuroevo.runs.compat import json_diff
+    a = {"seed": 1, "task": {"name": "hold", "episodes": 4}, "output": "x", "k": [1, 2]}
+    b = {"seed": 2, "task": {"name": "hold", "duration_s": 5.0}, "output": "y", "k": [1, 2]}
+    assert json_diff(a, b) == ["output: \"x\" -> \"y\"", "seed: 1 -> 2",
+                               "task.duration_s: (absent) -> 5.0", "task.episodes: 4 -> (absent)"]
+    assert json_diff(a, b, skip_top=("output", "seed")) == [
+        "task.duration_s: (absent) -> 5.0", "task.episodes: 4 -> (absent)"]
+    assert json_diff({"o": {"output": 1}}, {"o": {"output": 2}}, skip_top=("output",)) == [
+        "o.output: 1 -> 2"]                       # only at the top
+    assert json_diff(a, dict(a)) == []
