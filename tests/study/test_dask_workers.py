@@ -28,3 +28,18 @@ def test_workers_forked_warm():
     for s in states:
         assert s["preloaded"], s
         assert s["modules"] == ["neuroevo.runs.run", "neuroevo.analysis.analyze"], s
+
+
+def test_process_age_counts_from_the_process_start():
+    """A study's set-up is counted from its process's start (``process_age_s``): in a fresh
+    interpreter that sleeps 0.3 s first, the age is at least that, and not far more."""
+    import subprocess
+    code = ("import time; time.sleep(0.3)\n"
+            "from neuroevo.study.common import process_age_s\n"
+            "print(process_age_s())")
+    age = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                               check=True).stdout)
+    if not sys.platform.startswith("linux"):
+        assert age == 0.0                      # no /proc: not counted
+        return
+    assert 0.29 <= age < 20.0, age
