@@ -42,15 +42,15 @@ def random_job(run_dict: dict, probe: Optional[str], k: int = RANDOM_SAMPLE,
     on ``probe`` (None: the experiment's own task, generation 0's episodes): their rho
     is the encoding's own and should centre on 0.
 
-    One traced evaluation of all ``k`` (``neuroevo.evaluate(..., trace_individuals=all)``),
-    then ``recruitment_metrics`` per genome with the probe's windows, episodes
-    aggregated by ``aggregate_episodes``: what ``analyze_genome`` computes for each."""
+    One traced evaluation of all ``k`` (``analyze._traced``, every row traced), then
+    ``recruitment_metrics`` per genome with the probe's windows (``analyze._metrics_of``),
+    episodes aggregated by ``aggregate_episodes``: the steps ``analyze_genome`` takes
+    for each."""
     import numpy as np
-    import neuroevo
-    from neuroevo.analysis.analyze import aggregate_episodes, resolve_probe
-    from neuroevo.analysis.recruitment import recruitment_metrics, unit_sizes
+    from neuroevo.analysis.analyze import (_metrics_of, _traced, _window, aggregate_episodes,
+                                           resolve_probe)
+    from neuroevo.analysis.recruitment import unit_sizes
     from neuroevo.config import resolve_encoding, resolve_plant, validate_dict
-    from neuroevo.sim.episode_trace import episode_trace
     from neuroevo.sim.evaluate import task_plant
     threads = _worker_threads()
     cfg = validate_dict(dict(run_dict, backend={"name": "local", "threads": threads}),
@@ -61,23 +61,17 @@ def random_job(run_dict: dict, probe: Optional[str], k: int = RANDOM_SAMPLE,
     pr = resolve_probe(probe) if probe is not None else None
     if pr is not None:
         task = pr["task"]
-        win = [None if w is None else (float(w[0]), float(w[1]))
-               for w in (pr["hold_window_s"], pr["threshold_window_s"])]
+        hold_w = _window(pr["hold_window_s"], task.duration_s)
+        thr_w = _window(pr["threshold_window_s"], task.duration_s)
     else:
         task = cfg.task
-        win = [(float(task.settle_s), float(task.duration_s)), None]
+        hold_w, thr_w = (float(task.settle_s), float(task.duration_s)), None
     with _RUN_LOCK:
-        m = neuroevo.evaluate(genes, enc, task, plant_params, cfg.seed, 0,
-                              trace_individuals=list(range(int(k))))
-    params = task_plant(task, plant_params)
-    c0, fmax = unit_sizes(params)
+        _m, traces = _traced(genes, enc, task, plant_params, cfg.seed, 0, 0, range(int(k)))
+    c0, fmax = unit_sizes(task_plant(task, plant_params))
     recs = []
     for r in range(int(k)):
-        tr = m.trace[r]
-        per = [recruitment_metrics(episode_trace(tr, e, params=params, dt_s=tr["dt_s"]),
-                                   c0_nominal=c0, f_max_N=fmax, hold_window=win[0],
-                                   threshold_window=win[1]) for e in range(m.n_episodes)]
-        agg = aggregate_episodes(per)
+        agg = aggregate_episodes(_metrics_of(traces[r], c0, fmax, hold_w, thr_w))
         recs.append(json.loads(json.dumps(
             {mm: {kk: agg[mm][kk] for kk in _KEEP_MUSCLE if kk in agg[mm]}
              for mm in ("muscle1", "muscle2")}, default=_jsonable)))
