@@ -104,7 +104,7 @@ def _log_records(run_dir: pathlib.Path) -> tuple[Optional[dict], list]:
         best0, recs = None, []
         with open(path, "rb") as fh:
             for _s, ch, msg in make_reader(fh).iter_messages(    # file order: no heap;
-                    topics=[runlog.TOPIC_BEST, "/generation/recruitment"],  # sorted below
+                    topics=[runlog.TOPIC_BEST, runlog.TOPIC_RECRUITMENT],  # sorted below
                     log_time_order=False):
                 if ch.topic == runlog.TOPIC_BEST:
                     if best0 is None:

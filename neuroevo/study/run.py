@@ -250,7 +250,7 @@ def _check_unchanged(rs: ResolvedStudy, h: str, warn: Callable[[str], None]) -> 
     old, new = rs.to_dict(), now.to_dict()
     skip = ("name", "description")
     mine = json_diff({k: v for k, v in old["study"].items() if k not in skip},
-                       {k: v for k, v in new["study"].items() if k not in skip})
+                     {k: v for k, v in new["study"].items() if k not in skip})
     if old.get("base_data") is not None:
         mine += [f"base {c}" for c in json_diff(old["base_data"], new["base_data"] or {})]
     mine += [f"baselines.{n}: the genome file changed" for n in old["baselines"]
@@ -322,11 +322,10 @@ def _local_cluster(n: int):
     if "forkserver" not in multiprocessing.get_all_start_methods():
         return LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                             dashboard_address=":0", silence_logs=logging.CRITICAL)
-    ctx = multiprocessing.get_context("forkserver")
     with dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"}):
         dutils.get_mp_context()                 # distributed's own preload list, set once ...
-        ctx.set_forkserver_preload(list(WORKER_PRELOAD))    # ... replaced by ours
-        _start_forkserver()                     # (a no-op when run_study started it)
+        _start_forkserver()                     # ... replaced by ours (and the server started,
+                                                # unless the CLI or run_study did already)
         return LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                             dashboard_address=":0", silence_logs=logging.CRITICAL)
 

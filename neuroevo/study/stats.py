@@ -9,7 +9,8 @@ warns or raises on degenerate data (n < 2, all values equal).
 - :func:`median_ci`: the median and a 95 % bootstrap CI of the median
   (``scipy.stats.bootstrap``, percentile method, :data:`N_RESAMPLES`
   resamples, a fixed seed :data:`BOOTSTRAP_SEED`; computed by its steps, the
-  resample indices of a sample size drawn once: the same bits, 1.6x faster).  The percentile method
+  resample indices of a sample size drawn once, the resample medians by a row
+  sort: the same bits, about 3x faster).  The percentile method
   rather than BCa: BCa's jackknife acceleration is undefined when the median
   of every leave-one-out sample is the same (frequent with 8 seeds and tied
   values), and then gives NaN.
