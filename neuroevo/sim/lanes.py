@@ -28,8 +28,6 @@ _KNOWN_METRICS = ("error_rms", "overshoot", "desens", "pain", "effort", "contact
                   "limit", "force_cv", "effort_energy")
 assert set(METRIC_NAMES) <= set(_KNOWN_METRICS) and N_METRICS == len(METRIC_NAMES), \
     "closed_loop's metrics changed: compute the new ones in _lane_after_net / _lane_outputs too"
-#: column of effort_energy in ``scal``, or -1 while closed_loop does not define it
-M_EFFORT_ENERGY = METRIC_NAMES.index("effort_energy") if "effort_energy" in METRIC_NAMES else -1
 
 # trace column starts, by name, in the order of trace_columns (one definition of the layout)
 _TRACE_NAMES = tuple(trace_columns(1, 1))

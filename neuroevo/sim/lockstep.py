@@ -75,12 +75,13 @@ from genomes.encoders import encoder_increments
 from genomes.network import NetworkArrays, alloc_state
 from neuroevo.sim.closed_loop import (
     METRIC_NAMES, N_METRICS, OMEGA_MAX, OVERSHOOT_JUMP_RAD, RANGE_TOL, M_CONTACT, M_DESENS,
-    M_EFFORT, M_ERR, M_FORCE_CV, M_LIMIT, M_OVER, M_PAIN, M_WITHDRAW, trace_columns,
+    M_EFFORT, M_EFFORT_ENERGY, M_ERR, M_FORCE_CV, M_LIMIT, M_OVER, M_PAIN, M_WITHDRAW,
+    trace_columns,
 )
 from neuroevo.sim.block_network import _deliver, _encoders, _lif, _net_bad
 from neuroevo.sim.lanes import (  # the bundles, their builders and the column indices
     EpisodeArrays, KernelOutputs, LaneParams, PairState, command_table, lane_params,
-    M_EFFORT_ENERGY, _TRACE_NAMES, NF, NI,
+    _TRACE_NAMES, NF, NI,
     F_ERR2, F_OVER, F_SEG_OVER, F_SEG_DIR, F_DESENS, F_PAIN, F_WITHDRAW, F_PREV_TGT,
     F_MU1, F_M21, F_MU2, F_M22, F_ENERGY, F_C0_TOTAL,
     I_ERR, I_PULSES, I_CONTACT, I_LIMIT, I_TOUCHED, I_WITHDRAW, I_ALIVE, I_BAD, I_K,
@@ -269,8 +270,7 @@ def _lane_outputs(q, n_ep, n_steps, n_mu, dt, st, out):
         scal[k, e, M_WITHDRAW] = -math.pi
         scal[k, e, M_LIMIT] = 1.0
         scal[k, e, M_FORCE_CV] = 1.0
-        if M_EFFORT_ENERGY >= 0:
-            scal[k, e, M_EFFORT_ENERGY] = 1.0
+        scal[k, e, M_EFFORT_ENERGY] = 1.0
         out.diverged[k, e] = True
         return
     n_err = ia[I_ERR]
@@ -289,10 +289,8 @@ def _lane_outputs(q, n_ep, n_steps, n_mu, dt, st, out):
     if n_err > 0 and f_den != 0.0:
         f_cv = (math.sqrt(fa[F_M21] / n_err) + math.sqrt(fa[F_M22] / n_err)) / f_den
     scal[k, e, M_FORCE_CV] = f_cv
-    if M_EFFORT_ENERGY >= 0:
-        c0_total = fa[F_C0_TOTAL]
-        scal[k, e, M_EFFORT_ENERGY] = (fa[F_ENERGY] / (c0_total * n_steps) if c0_total > 0.0
-                                       else 0.0)
+    c0_total = fa[F_C0_TOTAL]
+    scal[k, e, M_EFFORT_ENERGY] = fa[F_ENERGY] / (c0_total * n_steps) if c0_total > 0.0 else 0.0
     out.diverged[k, e] = False
 
 
