@@ -65,11 +65,30 @@ def _follow_plant_units(cfg: ExperimentConfig, data: dict, plant_params: PlantPa
     set ``n_mu`` that differs from the plant is refused by :func:`_check_n_mu`.
     """
     params = cfg.encoding.params
-    if ("n_mu" not in type(params).model_fields or "n_mu" in params.model_fields_set
-            or int(params.n_mu) == int(plant_params.n_mu)):
+    fields = type(params).model_fields
+    if "n_mu" not in fields:
+        return cfg
+    fill: dict = {}
+    if "n_mu" not in params.model_fields_set and int(params.n_mu) != int(plant_params.n_mu):
+        fill["n_mu"] = int(plant_params.n_mu)
+    if fill or int(params.n_mu) == int(plant_params.n_mu):
+        # an encoding that knows its units' sizes and muscles (common_drive) follows a
+        # non-default plant's units when the file leaves them unset
+        c0 = [float(x) for x in plant_params.mu_c0_gf]
+        mus = [int(m) + 1 for m in plant_params.mu_muscle]
+        default = PlantParams()
+        is_default = (len(c0) == len(default.mu_c0_gf)
+                      and c0 == [float(x) for x in default.mu_c0_gf]
+                      and mus == [int(m) + 1 for m in default.mu_muscle])
+        if not is_default:
+            if "unit_sizes" in fields and "unit_sizes" not in params.model_fields_set:
+                fill["unit_sizes"] = c0
+            if "unit_muscle" in fields and "unit_muscle" not in params.model_fields_set:
+                fill["unit_muscle"] = mus
+    if not fill:
         return cfg
     enc = dict(data.get("encoding") or {})
-    enc["params"] = {**dict(enc.get("params") or {}), "n_mu": int(plant_params.n_mu)}
+    enc["params"] = {**dict(enc.get("params") or {}), **fill}
     return ExperimentConfig.model_validate({**data, "encoding": enc})
 
 
