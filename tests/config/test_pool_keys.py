@@ -39,6 +39,27 @@ def test_graded_pool_sizes_the_network():
     assert load_experiment(HOLD).encoding.params.n_mu == 16
 
 
+def test_common_drive_follows_a_graded_plants_units(tmp_path):
+    """A sized common drive on a graded pool takes the plant's sizes (the exponential ladder,
+    hand-computed: P_i = P_1 * 100^(i/(n-1)), 40 units a muscle) and muscles unless the file
+    sets them; on the seed pool the encoding's params are left as the file wrote them."""
+    text = HOLD.read_text() + "encoding: {name: common_drive, params: {order: sized}}\n"
+    base = tmp_path / "cd.yaml"
+    base.write_text(text)
+    over = {"plant.pool": "graded", "plant.pool_units": 40}
+    p = load_experiment(base, over).encoding.params
+    sizes = p.unit_sizes
+    assert len(sizes) == 80 and p.unit_muscle == [1] * 40 + [2] * 40
+    ratio = [sizes[i + 1] / sizes[i] for i in range(39)]
+    assert all(abs(r - 100.0 ** (1 / 39)) < 1e-9 for r in ratio)
+    assert abs(sizes[39] / sizes[0] - 100.0) < 1e-9 and sizes[40:] == sizes[:40]
+    seed = load_experiment(base).encoding.params
+    assert seed.unit_sizes is None and seed.unit_muscle is None
+    # a file that sets them keeps them (and the plant check still refuses wrong ones)
+    with pytest.raises(ValueError, match="encoding.params.unit_sizes"):
+        load_experiment(base, {**over, "encoding.params.unit_sizes": [1.0] * 80})
+
+
 def test_metabolic_mode_is_accepted_and_changes_the_hash():
     base = config_hash(load_experiment(HOLD))
     cfg = load_experiment(HOLD, {"fitness.effort_mode": "metabolic"})
