@@ -38,6 +38,18 @@ PROBES: dict[str, dict] = {
         "threshold_window_s": [0.0, 10.0],
         "hold_window_s": [1.0, 20.0],
     },
+    "force_ramp": {
+        "description": "rest on the support at 90 deg while the wanted muscle-1 force rises "
+                       "slowly from 0 to 25 % of its maximal isometric force and falls back "
+                       "(10 s up, 10 s down; told as the levels task tells a level); one "
+                       "episode, no noise: the probe of controllers evolved on `levels`",
+        "task": {"name": "force_ramp", "episodes": 1, "duration_s": 20.0, "settle_s": 1.0,
+                 "angle_deg": 90.0, "peak_fraction": 0.25, "rise_s": 10.0, "fall_s": 10.0,
+                 "score_from": 0.02, "resample_each_generation": False,
+                 "encoder_noise_sigma": 0.0},
+        "threshold_window_s": [0.0, 10.0],
+        "hold_window_s": [1.0, 20.0],
+    },
 }
 
 

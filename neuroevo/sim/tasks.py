@@ -69,6 +69,7 @@ from neuroevo.sim.task_base import (  # re-exported: the shared part of every ta
     TASK_STREAM, _ANGLE_MAX_DEG, _ANGLE_MIN_DEG, AngleDeg, Episodes, JitterDeg, TaskBase,
     _check_load, _clip_angle, _jit, _targets_of, episode_rng,
 )
+from neuroevo.sim.force_ramp import ForceRampTask
 
 __all__ = [
     "TASK_STREAM",
@@ -78,6 +79,7 @@ __all__ = [
     "TrackTask",
     "PerturbTask",
     "WithdrawTask",
+    "ForceRampTask",
     "RampTask",
     "LevelsTask",
     "TaskConfig",
@@ -561,12 +563,13 @@ class LevelsTask(TaskBase):
 #: The task models by name.
 TASKS: dict[str, type[TaskBase]] = {
     "hold": HoldTask, "reach": ReachTask, "track": TrackTask, "perturb": PerturbTask, "withdraw": WithdrawTask,
-    "ramp": RampTask, "levels": LevelsTask,
+    "ramp": RampTask, "levels": LevelsTask, "force_ramp": ForceRampTask,
 }
 
 #: Discriminated union of the task models, keyed on ``name`` (for the experiment schema).
 TaskConfig = Annotated[
-    Union[HoldTask, ReachTask, TrackTask, PerturbTask, WithdrawTask, RampTask, LevelsTask],
+    Union[HoldTask, ReachTask, TrackTask, PerturbTask, WithdrawTask, RampTask, LevelsTask,
+          ForceRampTask],
     Field(discriminator="name")]
 
 _ADAPTER = TypeAdapter(TaskConfig)
