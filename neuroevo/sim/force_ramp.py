@@ -12,7 +12,8 @@ isometric force with every unit tetanised at nominal C0 at the support angle,
 therefore sees a ramp through the very levels it was trained on.
 
 ``r(t)`` is a triangle: ``peak_fraction * t / rise_s`` up to the peak, then back
-to 0 over ``fall_s``.  Recruitment thresholds are the muscle-1 force at each
+to 0 over ``fall_s`` (each by default half of ``duration_s``).  The episodes do
+not depend on the seed: a ramp has nothing to draw.  Recruitment thresholds are the muscle-1 force at each
 unit's onset on the rising side (Milner-Brown, Stein & Yemm 1973), as for the
 ``ramp`` probe.
 
@@ -26,7 +27,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Literal
+from typing import Literal, Optional
 
 import numpy as np
 from pydantic import Field, model_validator
@@ -47,17 +48,29 @@ class ForceRampTask(TaskBase):
     angle_deg: AngleDeg = Field(90.0, description="joint angle of the support the limb rests on [deg]")
     peak_fraction: float = Field(0.25, gt=0.0, lt=1.0,
                                  description="peak force, a fraction of muscle 1's maximal isometric force")
-    rise_s: float = Field(10.0, gt=0.0, description="rise from 0 to the peak [s]")
-    fall_s: float = Field(10.0, gt=0.0, description="fall from the peak to 0 [s]")
+    rise_s: Optional[float] = Field(None, gt=0.0, description="rise from 0 to the peak [s] "
+                                    "(default: half of duration_s)")
+    fall_s: Optional[float] = Field(None, gt=0.0, description="fall from the peak to 0 [s] "
+                                    "(default: half of duration_s)")
     score_from: float = Field(0.02, ge=0.0, lt=1.0,
                               description="steps whose target is below this fraction of F1_max are not scored")
 
     @model_validator(mode="after")
     def _fits(self):
-        if self.rise_s + self.fall_s > self.duration_s * (1.0 + 1e-12):
-            raise ValueError(f"rise_s + fall_s ({self.rise_s + self.fall_s:g} s) must fit in "
-                             f"duration_s ({self.duration_s:g} s)")
+        if self.rise_time_s + self.fall_time_s > self.duration_s * (1.0 + 1e-12):
+            raise ValueError(f"rise_s + fall_s ({self.rise_time_s + self.fall_time_s:g} s) must fit "
+                             f"in duration_s ({self.duration_s:g} s)")
         return self
+
+    @property
+    def rise_time_s(self) -> float:
+        """The rise [s] as resolved (``rise_s``, else half of ``duration_s``)."""
+        return float(self.rise_s) if self.rise_s is not None else 0.5 * self.duration_s
+
+    @property
+    def fall_time_s(self) -> float:
+        """The fall [s] as resolved (``fall_s``, else half of ``duration_s``)."""
+        return float(self.fall_s) if self.fall_s is not None else 0.5 * self.duration_s
 
     @property
     def angle_rad(self) -> float:
@@ -95,9 +108,10 @@ class ForceRampTask(TaskBase):
 
     def profile(self, t: np.ndarray) -> np.ndarray:
         """The target ``r(t)`` ``(n_steps,)``, a fraction of ``F1_max``, at step starts ``t`` [s]."""
-        up = self.peak_fraction * t / self.rise_s
-        down = self.peak_fraction * (1.0 - (t - self.rise_s) / self.fall_s)
-        return np.clip(np.where(t <= self.rise_s, up, down), 0.0, None)
+        rise, fall = self.rise_time_s, self.fall_time_s
+        up = self.peak_fraction * t / rise
+        down = self.peak_fraction * (1.0 - (t - rise) / fall)
+        return np.clip(np.where(t <= rise, up, down), 0.0, None)
 
     def _episode(self, rng, t, target_out, ext_out):
         target_out[:] = self.profile(t) * math.pi

@@ -22,8 +22,15 @@ def test_episode_shapes_and_finiteness(name):
     assert ep.settle_steps == 50
     for a in (ep.theta0, ep.omega0, ep.target, ep.ext_torque):
         assert a.dtype == np.float64 and np.all(np.isfinite(a))
-    assert np.all((ep.target > 0) & (ep.target < math.pi))
+    if ep.force_ref is None:
+        assert np.all((ep.target > 0) & (ep.target < math.pi))
+    else:  # a force task tells the wanted force as level * pi, 0 at a ramp's ends
+        assert np.all((ep.target >= 0) & (ep.target < math.pi))
     assert np.all((ep.theta0 > 0) & (ep.theta0 < math.pi))
+
+
+#: tasks whose episodes have nothing to draw (a fixed ramp), the same for every seed
+SEED_FREE = {"force_ramp"}
 
 
 @pytest.mark.parametrize("name", sorted(TASKS))
@@ -35,7 +42,10 @@ def test_same_seed_same_episodes_different_seed_different(name):
     for f in ("theta0", "omega0", "target", "ext_torque"):
         assert np.array_equal(getattr(a, f), getattr(b, f))
     differs = [not np.array_equal(getattr(a, f), getattr(c, f)) for f in ("theta0", "target", "ext_torque")]
-    assert any(differs), "a different seed must give different episodes"
+    if name in SEED_FREE:
+        assert not any(differs), "a seed-free task must give the same episodes for every seed"
+    else:
+        assert any(differs), "a different seed must give different episodes"
 
 
 def test_resample_each_generation():
