@@ -171,6 +171,10 @@ def build_report(out, collected: Optional[tuple] = None) -> dict:
         res["permutations"] = k
         for c in conds:
             res["conditions"][c]["permutations"] = _permutation_block(by[c])
+    pred = getattr(rs.study, "predictions", None)
+    if pred is not None:                # only with a registered block: files stay as they were
+        from neuroevo.study.predictions import verdicts
+        res["predictions"] = verdicts(pred, rows, conds, missing)
     return res
 
 
@@ -312,7 +316,11 @@ def format_markdown(rep: dict) -> str:
          f"Probe `{rep['probe']}`; reference condition `{rep['reference']}`; seeds "
          f"{rep['seeds']}; study hash `{rep['study_hash'][:12]}`."
          + ("" if rep["complete"] else f" **Incomplete**: missing {', '.join(rep['missing'])}."),
-         "",
+         ""]
+    if rep.get("predictions"):
+        from neuroevo.study.predictions import markdown
+        L += markdown(rep["predictions"])
+    L += [
          "Medians over seeds with 95 % bootstrap CIs. Final best cost: the run's weighted cost "
          "on its own task (each condition's own weights); probe cost: the same genome's cost "
          "on the probe (the condition's weights). W p: one-sample Wilcoxon (rho against 0, "
@@ -360,44 +368,26 @@ def format_markdown(rep: dict) -> str:
     return "\n".join(L)
 
 
-def _csv_text(rows: list[dict], permutations: int = 0) -> str:
-    """One row per run: cost and terms, then per part (probe, task) and muscle the figures;
-    with ``permutations`` K > 0 also each run's Dideriksen test (``perm_*``)."""
-    cols = ["condition", "seed", "generation", "cost", "probe_cost"]
-    terms = sorted({t for r in rows for t in (r["terms"] or {})})
-    cols += [f"term_{t}" for t in terms]
-    per = ["rho", "rho_null_975", "concordance", "ordered"] + [n for n, _, _ in EXTRA_METRICS]
-    for part in ("probe", "task"):
-        for m in MUSCLES:
-            cols += [f"{part}_{m}_{p}" for p in per]
-    cols += [f"gen0_{m}_rho" for m in MUSCLES]
-    perm_cols = ("p", "beats", "original_cost", "random_cost_median", "random_delta_median",
-                 "size_order_cost", "size_order_delta")
-    if permutations:
-        cols += [f"perm_{k}" for k in perm_cols]
+def _csv_text(rows: list[dict], columns: list[str]) -> str:
+    """One row per run, the columns ``columns`` (``neuroevo.study.columns.study_columns``
+    of the study: cost and terms, per part (probe, task) and muscle the figures, with
+    ``permutations`` K > 0 each run's Dideriksen test (``perm_*``), then the order
+    figures, the common drive's beta and the levels task's per-level figures)."""
+    from neuroevo.study.columns import run_values
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(cols)
+    w.writerow(columns)
 
-    def num(v):
-        return "" if v is None else repr(float(v))
+    def cell(v):
+        if v is None:
+            return ""
+        if isinstance(v, (bool, int, str)):
+            return int(v) if isinstance(v, bool) else v
+        return repr(float(v))
 
     for r in rows:
-        row = [r["condition"], r["seed"], r["generation"], num(r["cost"]),
-               num((r["final"] or {}).get("probe_cost"))]
-        row += [num(r["terms"][t]) if t in (r["terms"] or {}) else "" for t in terms]
-        for part in ("probe", "task"):
-            f = _part(r["final"], part)
-            for m in MUSCLES:
-                row += [num(get_metric(f, m, k)) for k in ("rho", "rho_null_975", "concordance")]
-                row.append(int(is_ordered(f, m)) if f else "")
-                row += [num(get_metric(f, m, key, sub)) for _, key, sub in EXTRA_METRICS]
-        row += [num(get_metric(r["gen0"], m, "rho")) for m in MUSCLES]
-        if permutations:
-            pm = _perm(r)
-            row += ["" if pm is None else (int(pm[k]) if k == "beats" else num(pm[k]))
-                    for k in perm_cols]
-        w.writerow(row)
+        vals = run_values(r)
+        w.writerow([cell(vals.get(c)) for c in columns])
     return buf.getvalue()
 
 
@@ -410,8 +400,10 @@ def write_report(out, plots: bool = True) -> dict:
     rs, _, rows, _ = collected
     atomic_write_bytes(out / "study.json",
                        (json.dumps(rep, indent=1, allow_nan=False) + "\n").encode())
-    atomic_write_bytes(out / "study.csv",
-                       _csv_text(rows, int(getattr(rs.study, "permutations", 0) or 0)).encode())
+    from neuroevo.study.columns import study_columns, union_columns
+    cols = union_columns(study_columns(rs.experiments, int(getattr(rs.study, "permutations", 0)
+                                                           or 0)))
+    atomic_write_bytes(out / "study.csv", _csv_text(rows, cols).encode())
     atomic_write_bytes(out / "study.md", format_markdown(rep).encode())
     if plots and rows:
         from neuroevo.study.plots import draw_plots

@@ -34,14 +34,15 @@ import hashlib
 import json
 import pathlib
 from dataclasses import dataclass, field
-from typing import Any, Optional
+from typing import Any, Literal, Optional
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from core.errors import UserError
+from neuroevo.study.stats import BOOTSTRAP_SEED
 
-__all__ = ["StudyConfig", "ResolvedStudy", "load_study", "parse_study", "study_json_schema",
+__all__ = ["StudyConfig", "PredictionsConfig", "HypothesisConfig", "ResolvedStudy", "load_study", "parse_study", "study_json_schema",
            "study_hash", "FORBIDDEN_CONDITION_KEYS", "DEFAULT_PROBE", "MAX_PERMUTATIONS"]
 
 DEFAULT_PROBE = "ramp"
@@ -56,6 +57,50 @@ FORBIDDEN_CONDITION_KEYS = {
 }
 
 _NAME = r"^[A-Za-z0-9_.-]+$"
+
+
+class HypothesisConfig(BaseModel):
+    """One registered hypothesis of a ``predictions`` block (``docs/studies.md``)."""
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    id: str = Field(..., min_length=1, pattern=_NAME,
+                    description="unique within the block (letters, digits, _ . -)")
+    theory: str = Field(..., min_length=1, description="where the prediction comes from")
+    statement: str = Field(..., min_length=1, description="the prediction in words")
+    statistic: str = Field(..., min_length=1, description="a per-run column of study.csv "
+                           "(validated against the columns the study will produce)")
+    test: Literal["wilcoxon", "mannwhitney", "binomial"] = Field(
+        ..., description="wilcoxon: one-sample signed-rank of `statistic` in `condition` "
+        "against `value`; mannwhitney: `conditions: [A, B]`, A minus B (against a shift of "
+        "`value`); binomial: share of runs in `condition` with statistic > value, against p0")
+    condition: Optional[str] = Field(None, description="the condition (wilcoxon, binomial)")
+    conditions: Optional[list[str]] = Field(None, min_length=2, max_length=2,
+                                            description="[A, B] (mannwhitney: A minus B)")
+    value: float = Field(0.0, allow_inf_nan=False, description="the null value (wilcoxon), "
+                         "the threshold of a run's statistic (binomial), the null shift "
+                         "(mannwhitney); default 0")
+    p0: Optional[float] = Field(None, gt=0.0, lt=1.0, description="the null share (binomial "
+                                "only), in (0, 1)")
+    direction: Literal["greater", "less", "two-sided"] = Field(
+        ..., description="the predicted direction of the effect")
+    sesoi: float = Field(..., ge=0.0, allow_inf_nan=False, description="smallest effect of "
+                         "interest, in the statistic's units (binomial: a share)")
+
+
+class PredictionsConfig(BaseModel):
+    """A study's pre-registered predictions (``docs/studies.md``: the verdict rule)."""
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    seeds: int = Field(..., ge=1, strict=True, description="the number of seeds registered: "
+                       "must equal len(seeds) of the study")
+    alpha: float = Field(..., gt=0.0, le=0.5, description="the significance level, in (0, 0.5]")
+    correction: Literal["holm", "bonferroni", "none"] = Field(
+        ..., description="the correction for multiple comparisons, over all hypotheses of "
+        "this block")
+    hypotheses: list[HypothesisConfig] = Field(..., min_length=1,
+                                               description="the registered hypotheses")
+    bootstrap_seed: int = Field(BOOTSTRAP_SEED, ge=0, strict=True, description="seed of the "
+                                "bootstrap CIs of the estimates (stored in study.json)")
 
 
 class StudyConfig(BaseModel):
@@ -88,6 +133,9 @@ class StudyConfig(BaseModel):
                               "size order), re-evaluated on the run's task (neuroevo analyze "
                               "--permutations K); 0: off. A one-sided p below 0.05 needs "
                               "K >= 19")
+    predictions: Optional[PredictionsConfig] = Field(
+        None, description="pre-registered hypotheses, the test and correction of each, and "
+        "alpha (docs/studies.md); `neuroevo study report` gives each a verdict")
 
 
 def study_json_schema() -> dict:
@@ -186,10 +234,23 @@ def _where(source: str, root, loc) -> str:
     return f"{source}:{line}" if line is not None else source
 
 
+def _dotted(loc) -> str:
+    """``a.b.c``; inside ``predictions`` a list index as ``[i]``
+    (``predictions.hypotheses[0].statistic``)."""
+    if not loc or loc[0] != "predictions":
+        return ".".join(str(x) for x in loc)
+    out = ""
+    for x in loc:
+        out += f"[{x}]" if isinstance(x, int) else (f".{x}" if out else str(x))
+    return out
+
+
 def _model_error(exc: ValidationError, source: str, root) -> UserError:
     e = exc.errors(include_url=False)[0]
     loc = [x for x in e["loc"]]
     t = e["type"]
+    if loc and loc[0] == "predictions":
+        return _predictions_model_error(e, loc, source, root)
     if t == "extra_forbidden":
         keys = ", ".join(sorted(StudyConfig.model_fields)) if len(loc) == 1 else ""
         what = f"unknown key {str(loc[-1])!r}" + (f" (expected one of: {keys})" if keys else "")
@@ -216,6 +277,95 @@ def _model_error(exc: ValidationError, source: str, root) -> UserError:
         what = e.get("msg", t)
     path = ".".join(str(x) for x in loc) or "(top level)"
     return UserError(f"{_where(source, root, loc)}: {path}: {what}")
+
+
+def _predictions_model_error(e: dict, loc: list, source: str, root) -> UserError:
+    t, ctx, got = e["type"], e.get("ctx") or {}, e.get("input")
+    if t == "extra_forbidden":
+        model = HypothesisConfig if "hypotheses" in loc[:-1] else PredictionsConfig
+        what = (f"unknown key {str(loc[-1])!r} (expected one of: "
+                f"{', '.join(model.model_fields)})")
+    elif t == "missing":
+        what = "missing required key"
+    elif t == "literal_error":
+        what = f"expected one of {ctx.get('expected')}, got {got!r}"
+    elif t in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
+        bounds = {"alpha": "a number in (0, 0.5]", "p0": "a number in (0, 1)",
+                  "sesoi": "a number >= 0", "seeds": "an integer >= 1",
+                  "bootstrap_seed": "an integer >= 0"}
+        what = f"expected {bounds.get(str(loc[-1]), e.get('msg', t))}, got {got!r}"
+    elif t in ("int_type", "int_parsing", "int_from_float"):
+        what = f"expected an integer, got {got!r}"
+    elif t in ("float_type", "float_parsing", "finite_number"):
+        what = f"expected a finite number, got {got!r}"
+    elif t in ("too_short", "too_long"):
+        what = ("expected two conditions [A, B]" if loc[-1] == "conditions"
+                else "expected at least one entry")
+    elif t == "string_pattern_mismatch":
+        what = f"expected letters, digits, '_', '.' or '-', got {got!r}"
+    else:
+        what = e.get("msg", t)
+    return UserError(f"{_where(source, root, loc)}: {_dotted(loc)}: {what}")
+
+
+def _check_predictions(study: StudyConfig, experiments: dict, source: str, root) -> None:
+    """The ``predictions`` block against the study: seeds, unique ids, each test's
+    condition(s) and keys, and each statistic against the columns the conditions'
+    runs will produce (``neuroevo.study.columns``).  One ``UserError`` line."""
+    pr = study.predictions
+    if pr is None:
+        return
+    import difflib
+    from neuroevo.study.columns import study_columns
+
+    def fail(loc, what):
+        raise UserError(f"{_where(source, root, loc)}: {_dotted(loc)}: {what}")
+
+    if pr.seeds != len(study.seeds):
+        fail(["predictions", "seeds"], f"{pr.seeds} registered, but the study lists "
+             f"{len(study.seeds)} seeds (seeds: {study.seeds})")
+    cols = study_columns(experiments, int(study.permutations))
+    known = ", ".join(study.conditions)
+    seen: dict[str, int] = {}
+    for i, h in enumerate(pr.hypotheses):
+        at = ["predictions", "hypotheses", i]
+        if h.id in seen:
+            fail(at + ["id"], f"{h.id!r} is also the id of hypotheses[{seen[h.id]}] "
+                 "(ids must be unique)")
+        seen[h.id] = i
+        if h.test == "mannwhitney":
+            if h.conditions is None:
+                fail(at + ["conditions"], "the mannwhitney test needs `conditions: [A, B]` "
+                     "(A minus B)")
+            if h.condition is not None:
+                fail(at + ["condition"], "the mannwhitney test takes `conditions: [A, B]`, "
+                     "not `condition`")
+            if h.conditions[0] == h.conditions[1]:
+                fail(at + ["conditions"], f"expected two different conditions, got "
+                     f"{list(h.conditions)}")
+            conds = list(h.conditions)
+        else:
+            if h.condition is None:
+                fail(at + ["condition"], f"the {h.test} test needs `condition`")
+            if h.conditions is not None:
+                fail(at + ["conditions"], f"the {h.test} test takes one `condition`, not "
+                     "`conditions`")
+            conds = [h.condition]
+        if h.test == "binomial" and h.p0 is None:
+            fail(at + ["p0"], "the binomial test needs `p0`, the null share in (0, 1)")
+        if h.test != "binomial" and h.p0 is not None:
+            fail(at + ["p0"], f"p0 is for the binomial test only (this is {h.test})")
+        key = "conditions" if h.test == "mannwhitney" else "condition"
+        for j, c in enumerate(conds):
+            if c not in study.conditions:
+                fail(at + [key] + ([j] if key == "conditions" else []),
+                     f"{c!r} is not a condition (expected one of: {known})")
+        for c in conds:
+            if h.statistic not in cols[c]:
+                close = difflib.get_close_matches(h.statistic, cols[c], n=4, cutoff=0.6)
+                fail(at + ["statistic"], f"{h.statistic!r} is not a per-run column of "
+                     f"condition {c} (" + (f"close matches: {', '.join(close)}" if close
+                                           else "see `neuroevo study columns`") + ")")
 
 
 def _check_condition_keys(study: StudyConfig, source: str, root) -> None:
@@ -330,6 +480,7 @@ def parse_study(text: str, source: str = "<study>", folder: Optional[pathlib.Pat
         except UserError as exc:
             raise UserError(f"{where}: conditions.{name}: {exc}") from None
         experiments[name] = resolved_dict(cfg)
+    _check_predictions(study, experiments, source, root)
     baselines = _baselines(study, folder, source, root)
     return ResolvedStudy(study, path, base_path.resolve(), experiments, baselines,
                          json.loads(json.dumps(base_data)))
