@@ -10,7 +10,8 @@ from typing import Optional
 _KEEP_MUSCLE = ("rho", "rho_null_975", "rho_p", "concordance", "n_pairs", "pulse_share",
                 "rate_Hz", "duty", "min_c0_ratio", "time_below_0p9_s", "switches_per_s",
                 "substitutions_per_s", "force_cv", "force_mean_N", "recruited", "threshold_N",
-                "threshold_fraction", "unit_types")
+                "threshold_fraction", "unit_types", "tau_b", "tau_b_null_975",
+                "recruitment_range")
 
 
 def _trim(result: Optional[dict]) -> Optional[dict]:
@@ -155,6 +156,27 @@ def _series(records: list, probe: Optional[str]) -> Optional[dict]:
     return {"generation": gens, **rho} if gens else None
 
 
+def _extras(cfg, champ, res: dict) -> dict:
+    """The champion's common-drive order genes (``{"order": encoding.order_report}``, when
+    the encoding has them) and, on the ``levels`` task, its per-level figures on its
+    task episodes (``{"task_levels": neuroevo.analysis.levels.level_metrics}``); ``{}``
+    otherwise (the analysis files of other runs stay as they were)."""
+    from neuroevo.config import resolve_encoding, resolve_plant
+    out: dict = {}
+    plant_params = resolve_plant(cfg)
+    enc = resolve_encoding(cfg, plant_params)
+    if hasattr(enc, "order_report"):
+        rep = enc.order_report(champ.genes)
+        out["order"] = {k: rep[k] for k in ("encoding", "order", "beta", "theta0_mv") if k in rep}
+    traces = (res.get("_traces") or {}).get("task")
+    if cfg.task.name == "levels" and traces:
+        from neuroevo.analysis.levels import level_metrics
+        from neuroevo.sim.evaluate import task_plant
+        out["task_levels"] = level_metrics(traces, cfg.task, int(cfg.seed), champ.generation,
+                                           task_plant(cfg.task, plant_params))
+    return json.loads(json.dumps(out, default=_jsonable))
+
+
 def default_analyzer(run_dir, probe: Optional[str], permutations: int = 0, *,
                      cfg=None, latest: Optional[tuple] = None,
                      records: Optional[list] = None) -> Optional[dict]:
@@ -194,11 +216,13 @@ def default_analyzer(run_dir, probe: Optional[str], permutations: int = 0, *,
     if not given:
         best0, records = _log_records(run_dir)
     champ = champion_from_checkpoint(meta, arrays, path, records)   # the one definition
-    final = _trim(analyze_genome(cfg, champ.genes, probe=probe, generation=champ.generation,
-                                 index=champ.index,
-                                 permutations=int(permutations), seed=int(cfg.seed),
-                                 permutation_probe_costs=False,
-                                 source={"source": "checkpoint"}))
+    levels = cfg.task.name == "levels"
+    res = analyze_genome(cfg, champ.genes, probe=probe, generation=champ.generation,
+                         index=champ.index, permutations=int(permutations), seed=int(cfg.seed),
+                         permutation_probe_costs=False, source={"source": "checkpoint"},
+                         keep_traces=levels)
+    final = _trim(res)
+    final.update(_extras(cfg, champ, res))
     rec0 = next((r for r in records if int(r["generation"]) == 0), None)
     gen0 = _from_record(rec0, probe) if rec0 is not None else None
     if gen0 is None and given:              # generation 0's best genes, from the log

@@ -47,8 +47,9 @@ _PER = ("rho", "rho_null_975", "concordance", "ordered")
 
 def level_name(level: float) -> str:
     """A force level (fraction of F1_max, e.g. 0.025) named by its percent: ``"2.5"``
-    (``0.02`` -> ``"2"``, ``0.1`` -> ``"10"``)."""
-    return format(round(100.0 * float(level), 9), "g")
+    (``0.02`` -> ``"2"``, ``0.1`` -> ``"10"``; ``neuroevo.analysis.levels.level_key``)."""
+    from neuroevo.analysis.levels import level_key
+    return level_key(level)
 
 
 def _levels(exp: dict) -> list[str]:

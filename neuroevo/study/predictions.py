@@ -212,6 +212,10 @@ def _fmt(x, nd: int = 3) -> str:
     return f"{x:.{nd}f}"
 
 
+def _n(x) -> str:
+    return " + ".join(str(v) for v in x) if isinstance(x, list) else str(x)
+
+
 def _p(x) -> str:
     return "-" if x is None else f"{x:.3g}"
 
@@ -234,7 +238,7 @@ def markdown(sec: dict) -> list[str]:
         side = {"greater": ">", "less": "<", "two-sided": "!="}[h["direction"]]
         what = (f"{h['test']} ({side} {h['reference_point']:g}, sesoi {h['sesoi']:g})")
         L.append(f"| {h['id']} | {h['theory']} | {h['statistic']} | {what} "
-                 f"| {' - '.join(h['conditions'])} | {h['n']} ({h['n_dropped']}) "
+                 f"| {' - '.join(h['conditions'])} | {_n(h['n'])} ({_n(h['n_dropped'])}) "
                  f"| {_fmt(h['estimate'])} [{_fmt(lo)}, {_fmt(hi)}] "
                  f"| {_p(h['p'])} | {_p(h['p_corrected'])} "
                  f"| {h['verdict']}{'' if h['complete'] else ' (incomplete)'} |")
