@@ -50,6 +50,19 @@ def _summary(res) -> None:
           f"{t['total_s']:.1f} s, outside the runs {100 * (t['outside_share'] or 0):.2f} %")
     if res.report is not None:
         print(f"report: {res.out / 'study.md'}, {res.out / 'study.json'}")
+        _verdict_lines(res.report)
+
+
+def _verdict_lines(rep: dict) -> None:
+    """Each registered hypothesis and its verdict, one line each (when the study has them)."""
+    sec = rep.get("predictions")
+    if sec:
+        from neuroevo.study.predictions import summary_lines
+        head = "registered hypotheses" + ("" if sec["complete"] else
+                                          f" (incomplete: {len(sec['missing'])} runs missing)")
+        print(f"{head}:")
+        for line in summary_lines(sec):
+            print(f"  {line}")
 
 
 def _early_forkserver(dask) -> None:
