@@ -10,6 +10,8 @@ layer, beside it: these functions read argparse namespaces, the library in
                        [--threads T] [--progress]
     neuroevo study report DIR [--json] [--no-plots]
     neuroevo study validate STUDY.yaml
+    neuroevo study columns STUDY.yaml [--condition C]
+    neuroevo study replay RESULTS --condition C --seed S [--probe NAME] --out F.mcap
     neuroevo study schema [--out FILE]
 """
 from __future__ import annotations
@@ -118,6 +120,42 @@ def cmd_validate(args) -> int:
     return 0
 
 
+def cmd_columns(args) -> int:
+    """The per-run columns each condition's runs will have (what ``predictions`` may name)."""
+    from neuroevo.study.columns import study_columns
+    from neuroevo.study.schema import load_study
+    rs = load_study(args.study)
+    cols = study_columns(rs.experiments, int(rs.study.permutations))
+    if args.condition is not None and args.condition not in cols:
+        raise UserError(f"--condition: {args.condition!r} is not a condition of {args.study} "
+                        f"(known: {', '.join(cols)})")
+    for c, cc in cols.items():
+        if args.condition in (None, c):
+            print(f"{c}: {' '.join(cc)}")
+    return 0
+
+
+def cmd_replay(args) -> int:
+    from neuroevo.study.replay import replay_champion
+    if args.seed < 0:
+        raise UserError(f"--seed: expected an integer >= 0, got {args.seed}")
+    r = replay_champion(args.results, args.condition, args.seed, out=args.out, probe=args.probe)
+    where = f"probe {r['probe']}" if r["probe"] else (f"task episodes of generation "
+                                                       f"{r['generation']}, individual {r['index']}")
+    print(f"replay: {r['path']}")
+    print(f"  {args.condition} seed {args.seed}, on the {where}: {r['episodes']} episodes x "
+          f"{r['steps']} steps, {sum(r['counts'].values())} messages on {len(r['counts'])} topics")
+    if r["matches"] is not None:
+        same = "equal bit for bit" if r["matches"] else "DIFFERENT (not reproduced)"
+        print(f"  weighted cost {r['cost']!r} (the champion's {r['score']!r}): {same}")
+        if not r["matches"]:
+            print("error: the replayed cost differs from the champion's", file=sys.stderr)
+            return 1
+    else:
+        print(f"  weighted cost on the probe {r['cost']!r}")
+    return 0
+
+
 def _study_schema() -> dict:
     from neuroevo.study.schema import study_json_schema
     return study_json_schema()
@@ -180,6 +218,23 @@ def add_parser(sub, parser_class, progress_flags) -> None:
     v = ss.add_parser("validate", help="check a study file (every condition) without running it")
     v.add_argument("study", metavar="STUDY.yaml")
     v.set_defaults(func=cmd_validate)
+
+    co = ss.add_parser("columns", help="the per-run columns (study.csv) each condition's runs "
+                       "will have: what a predictions block may name as its statistic")
+    co.add_argument("study", metavar="STUDY.yaml")
+    co.add_argument("--condition", metavar="C", help="only this condition")
+    co.set_defaults(func=cmd_columns)
+
+    rp = ss.add_parser("replay", help="replay one champion from a study's results folder alone "
+                       "(conditions/C.yaml, champions/C-sS.json) into an MCAP replay log")
+    rp.add_argument("results", metavar="RESULTS", help="a study folder or its committed results "
+                    "(with conditions/ and champions/)")
+    rp.add_argument("--condition", metavar="C", required=True)
+    rp.add_argument("--seed", metavar="S", type=int, required=True)
+    rp.add_argument("--probe", metavar="NAME", help="replay on this analyze probe (e.g. ramp) "
+                    "instead of the run's task episodes")
+    rp.add_argument("--out", metavar="F.mcap", required=True, help="the MCAP file to write")
+    rp.set_defaults(func=cmd_replay)
 
     sc = ss.add_parser("schema", help="print the study JSON Schema")
     sc.add_argument("--out", metavar="FILE")

@@ -392,7 +392,8 @@ def _csv_text(rows: list[dict], columns: list[str]) -> str:
 
 
 def write_report(out, plots: bool = True) -> dict:
-    """Build the report of the study folder ``out`` and write study.json/.csv/.md and plots."""
+    """Build the report of the study folder ``out`` and write study.json/.csv/.md, the
+    champions and condition configs (``neuroevo.study.results``) and plots."""
     from neuroevo.runs.checkpoint import atomic_write_bytes
     out = pathlib.Path(out)
     collected = collect_runs(out)               # every analysis file read once
@@ -405,6 +406,8 @@ def write_report(out, plots: bool = True) -> dict:
                                                            or 0)))
     atomic_write_bytes(out / "study.csv", _csv_text(rows, cols).encode())
     atomic_write_bytes(out / "study.md", format_markdown(rep).encode())
+    from neuroevo.study.results import write_results
+    write_results(out, rs, rows)            # champions/, conditions/: replayable alone
     if plots and rows:
         from neuroevo.study.plots import draw_plots
         draw_plots(out, rep, rows, rs)
