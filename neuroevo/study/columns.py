@@ -16,7 +16,9 @@ Columns (``docs/reference/recruitment_keys.md`` defines each figure):
   task episodes) and muscle: ``<part>_<muscle>_<figure>`` for ``rho``,
   ``rho_null_975``, ``concordance``, ``ordered`` and the figures of
   ``folder.EXTRA_METRICS``;
-- ``gen0_<muscle>_rho``; with ``permutations`` > 0, ``perm_<k>`` (Dideriksen's test);
+- ``gen0_<muscle>_rho``; with ``permutations`` > 0, ``perm_<k>`` (Dideriksen's test) and
+  ``perm_size_minus_random``, the size-ordered reassignment's cost minus the median
+  random one's (< 0: size order beats a random order);
 - appended (issue 21): ``<part>_<muscle>_tau_b``, ``..._tau_b_null_975``,
   ``..._recruitment_range``; ``beta_muscle1``, ``beta_muscle2`` when the encoding is
   ``common_drive`` with ``order: sized``; with the ``levels`` task, per level ``L``
@@ -81,6 +83,7 @@ def experiment_columns(exp: dict, permutations: int = 0) -> list[str]:
     cols += [f"gen0_{m}_rho" for m in MUSCLES]
     if permutations:
         cols += [f"perm_{k}" for k in PERM_KEYS]
+        cols.append("perm_size_minus_random")
     for part in PARTS:
         for m in MUSCLES:
             cols += [f"{part}_{m}_{k}" for k in ORDER_KEYS]
@@ -151,6 +154,9 @@ def run_values(r: dict) -> dict:
             out[f"perm_{k}"] = None
         else:
             out[f"perm_{k}"] = int(pm[k]) if k == "beats" else _num(pm[k])
+    size_c, rand_c = out.get("perm_size_order_cost"), out.get("perm_random_cost_median")
+    out["perm_size_minus_random"] = (None if size_c is None or rand_c is None
+                                     else size_c - rand_c)
     beta = (final.get("order") or {}).get("beta") or {}
     for m in MUSCLES:
         out[f"beta_{m}"] = _num(beta.get(m))

@@ -183,8 +183,18 @@ def test_study_reports_the_test_per_run_and_condition(perm_study):
         assert pm["size_order_better"]["k"] == better
         for r in runs:
             assert r["p"] == (1 + sum(c <= r["original_cost"] for c in r["random_costs"])) / 7
-    header = (out / "study.csv").read_text().splitlines()[0].split(",")
+    lines = (out / "study.csv").read_text().splitlines()
+    header = lines[0].split(",")
     assert "perm_p" in header and "perm_size_order_delta" in header
+    # the size-ordered reassignment's cost minus the median random one, from the run's own
+    # figures (the median of its random costs computed here)
+    i_c, i_s, i_d = (header.index(k) for k in ("condition", "seed", "perm_size_minus_random"))
+    for line in lines[1:]:
+        row = line.split(",")
+        a = json.loads((out / "analysis" / row[i_c] / f"seed_{row[i_s]}.json").read_text())
+        pr = a["analysis"]["final"]["permutations"]
+        want = pr["size_order_cost"] - float(np.median(pr["random_costs"]))
+        assert float(row[i_d]) == pytest.approx(want, rel=1e-12, abs=1e-15)
     md = (out / "study.md").read_text()
     assert "Dideriksen" in md and "K = 6" in md
 
