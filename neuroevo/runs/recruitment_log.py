@@ -142,7 +142,7 @@ def traced_episodes(genes: np.ndarray, encoding, task, plant_params, seed: int, 
                    float(task.encoder_noise_sigma))
     _s, _k, _d, tr = run_closed_loop(net, pa.pj, pa.pmu, pa.pm, ep.theta0, ep.omega0, ep.target,
                                      ep.ext_torque, ep.settle_steps, noise, record=True,
-                                     force_ref=ep.force_ref,
+                                     force_ref=ep.force_ref, force_norm=ep.force_norm,
                                      mn_noise=mn_noise_for(encoding, net, params, seed, generation,
                                                            ep.n_episodes))
     td = trace_dict(tr, pa.pmu.shape[1], net.n_sens, net.n_in, ep.dt, int(index))

@@ -22,9 +22,11 @@ compared with ``target[k]``):
 
 - ``error_rms`` [rad]: RMS of ``theta - target`` over steps ``k >= settle``.
   For a force task (``force_ref`` given: the ``levels`` task), instead the RMS of
-  the relative force error ``(F_1 - F_ref) / F_ref`` of muscle 1 (seed (41), the
+  the relative force error ``(F_1 - F_ref) / F_norm`` of muscle 1 (seed (41), the
   trace's ``force`` column) over the steps ``k`` with ``F_ref[k] > 0`` (the task
   sets 0 where a step is not scored), in step order [-]; 0 when no step counts.
+  ``F_norm`` is ``force_norm`` (a cyclic level's mean force) or, by default,
+  ``F_ref`` itself.
   The steps of every level counted alike, each level weighs the same however
   small its force (Senn et al. 1997: precision is error relative to the force).
 - ``overshoot`` [rad]: the target is cut into segments at step 0 and at every
@@ -310,9 +312,9 @@ def _run_pair(q, n_ep, pj, pmu, pm, theta0, omega0, target, ext, settle,
             f_mu2 += d2 / n_err
             f_m22 += d2 * (f2 - f_mu2)
         if has_fref:
-            fr = fref_e[step]
+            fr = fref_e[0, step]
             if fr > 0.0:
-                rel = (mo[0, MO_FORCE] - fr) / fr
+                rel = (mo[0, MO_FORCE] - fr) / fref_e[1, step]
                 ferr2 += rel * rel
                 n_ferr += 1
         x = seg_dir * dth
@@ -422,17 +424,27 @@ def _c(a, dtype):
     return np.ascontiguousarray(a, dtype=dtype)
 
 
-def force_ref_array(force_ref, n_ep: int, n_steps: int):
-    """``(array, has_fref)`` for the kernels: ``force_ref`` ``(n_ep, n_steps)`` [N] checked and
-    contiguous, or a ``(1, 1)`` zero placeholder and False when it is None."""
+def force_ref_array(force_ref, n_ep: int, n_steps: int, force_norm=None):
+    """``(array, has_fref)`` for the kernels: ``(n_ep, 2, n_steps)`` [N], plane 0 the
+    reference ``force_ref`` ``(n_ep, n_steps)``, plane 1 the relative error's normaliser
+    ``force_norm`` ``(n_ep, n_steps)`` (None: ``force_ref`` again, the same values, so the
+    error is bit for bit ``(F - F_ref) / F_ref``), checked and contiguous; or a
+    ``(1, 2, 1)`` zero placeholder and False when ``force_ref`` is None."""
     if force_ref is None:
-        return np.zeros((1, 1)), False
+        if force_norm is not None:
+            raise ValueError("force_norm: given without force_ref")
+        return np.zeros((1, 2, 1)), False
     a = _c(force_ref, np.float64)
     if a.shape != (n_ep, n_steps):
         raise ValueError(f"force_ref has shape {a.shape}, expected {(n_ep, n_steps)}")
     if not np.all(np.isfinite(a)):
         raise ValueError("force_ref: expected finite values [N] (<= 0: step not counted)")
-    return a, True
+    b = a if force_norm is None else _c(force_norm, np.float64)
+    if b.shape != (n_ep, n_steps):
+        raise ValueError(f"force_norm has shape {b.shape}, expected {(n_ep, n_steps)}")
+    if not np.all(b[a > 0.0] > 0.0) or not np.all(np.isfinite(b)):
+        raise ValueError("force_norm: expected finite values [N], > 0 wherever force_ref is > 0")
+    return np.ascontiguousarray(np.stack([a, b], axis=1)), True
 
 
 def _check_mn_noise(mn_noise, net, n_pairs):
@@ -448,7 +460,8 @@ def _check_mn_noise(mn_noise, net, n_pairs):
 
 
 def run_closed_loop(net, pj, pmu, pm, theta0, omega0, target, ext_torque, settle_steps,
-                    noise=None, *, record=False, parallel=True, force_ref=None, mn_noise=None):
+                    noise=None, *, record=False, parallel=True, force_ref=None, mn_noise=None,
+                    force_norm=None):
     """Run every network of ``net`` on every episode against the plant.
 
     Parameters
@@ -467,6 +480,9 @@ def run_closed_loop(net, pj, pmu, pm, theta0, omega0, target, ext_torque, settle
     force_ref : optional ``(n_ep, n_steps)`` muscle-1 force reference [N] of a force task
         (``levels``); then ``error_rms`` is the relative force error over the steps whose
         reference is > 0 (module docstring).  None (the default): the angle error.
+    force_norm : optional ``(n_ep, n_steps)`` normaliser of that relative error [N], > 0
+        where ``force_ref`` is (the cyclic ``levels`` task's mean level force); None:
+        ``force_ref`` itself.
     mn_noise : optional ``genomes.mn_noise.MnNoise`` for ``n_pop * n_ep`` pairs
         (:func:`genomes.mn_noise.make_mn_noise`); None: no motoneuron noise.
 
@@ -496,7 +512,7 @@ def run_closed_loop(net, pj, pmu, pm, theta0, omega0, target, ext_torque, settle
         if noise_a.shape != (n_pairs, n_steps, n_in):
             raise ValueError(f"noise has shape {noise_a.shape}, expected {(n_pairs, n_steps, n_in)}")
         has_noise = True
-    fref_a, has_fref = force_ref_array(force_ref, n_ep, n_steps)
+    fref_a, has_fref = force_ref_array(force_ref, n_ep, n_steps, force_norm)
     # per-pair state rows, allocated once
     L = net.ring_len
     n_post = net.n_post

@@ -296,7 +296,8 @@ def evaluate(genomes, encoding, task, plant_params, seed: int, generation: int, 
     with numba_threads(threads):
         scal, spk, div, _ = run_closed_loop(net, pj, pmu, pm, ep.theta0, ep.omega0, ep.target,
                                             ep.ext_torque, ep.settle_steps, noise,
-                                            force_ref=ep.force_ref, mn_noise=mn_noise)
+                                            force_ref=ep.force_ref, force_norm=ep.force_norm,
+                                            mn_noise=mn_noise)
         trace = None
         if trace_individuals is not None:
             sel = np.asarray(list(trace_individuals), dtype=np.int64)
@@ -312,6 +313,7 @@ def evaluate(genomes, encoding, task, plant_params, seed: int, generation: int, 
                 s_scal, s_spk, s_div, tr = run_closed_loop(
                     sub_net, pj, pmu, pm, ep.theta0, ep.omega0, ep.target, ep.ext_torque,
                     ep.settle_steps, sub_noise, record=True, force_ref=ep.force_ref,
+                    force_norm=ep.force_norm,
                     mn_noise=mn_noise_for(encoding, sub_net, params, seed, generation, ep.n_episodes))
                 for r, row in enumerate(sel.tolist()):
                     same = (all(np.array_equal(s_scal[k][r], scal[k][row]) for k in scal)

@@ -81,8 +81,9 @@ class EpisodeArrays(NamedTuple):
     ``has_noise`` is False); ``cmd`` ``(n_ep, n_steps, n_cmd)`` the command neurons' rates
     [Hz] of every step (:func:`command_table`: the same for every individual, so computed
     once per episode, not once per pair: 6 libm exps a pair-step saved).
-    ``fref`` ``(n_ep, n_steps)`` a force task's muscle-1 force reference [N] (``(1, 1)``
-    zeros when ``has_fref`` is False; :func:`neuroevo.sim.closed_loop.force_ref_array`).
+    ``fref`` ``(n_ep, 2, n_steps)`` a force task's muscle-1 force reference [N] (plane 0)
+    and its relative error's normaliser [N] (plane 1) (``(1, 2, 1)`` zeros when
+    ``has_fref`` is False; :func:`neuroevo.sim.closed_loop.force_ref_array`).
     """
 
     theta0: np.ndarray

@@ -157,7 +157,8 @@ def _park(q, v_reset, st):
 def _lane_after_net(step, tg, ext_torque, fr, q, plant, ep, st, out, tr):
     """Pair ``q`` after the step's sub-steps: network check, plant step, divergence, metrics.
 
-    ``fr``: the step's force reference [N] (a force task's; 0 when none).
+    ``fr``: the step's force reference [N] (a force task's; 0 when none); its normaliser is
+    read from ``ep.fref`` plane 1 (:func:`neuroevo.sim.closed_loop.force_ref_array`).
     Returns False when the pair diverged at this step (its accumulators then say so).
     """
     pj, pmu, pm = plant.pj, plant.pmu, plant.pm
@@ -203,7 +204,7 @@ def _lane_after_net(step, tg, ext_torque, fr, q, plant, ep, st, out, tr):
         fa[F_MU2] += d2 / n_err
         fa[F_M22] += d2 * (f2 - fa[F_MU2])
     if fr > 0.0:
-        rel = (mo[0, MO_FORCE] - fr) / fr
+        rel = (mo[0, MO_FORCE] - fr) / ep.fref[q % ep.fref.shape[0], 1, step]
         fa[F_FERR2] += rel * rel
         ia[I_FERR] += 1
     x = fa[F_SEG_DIR] * dth
@@ -426,7 +427,7 @@ def _run_block(q0, q1, plant, net, lp, ep, st, out, nz):
                 continue
             e = q % n_ep
             tr = out.trace[q] if record else out.trace[0]
-            fr = ep.fref[e, step] if ep.has_fref else 0.0
+            fr = ep.fref[e, 0, step] if ep.has_fref else 0.0
             if not _lane_after_net(step, ep.target[e, step], ep.ext[e, step], fr, q, plant, ep, st,
                                    out, tr):
                 _park(q, v_reset, st)
@@ -475,13 +476,14 @@ def _kernel_net(net: NetworkArrays) -> NetworkArrays:
 
 def run_lockstep(net, pj, pmu, pm, theta0, omega0, target, ext_torque, settle_steps,
                  noise=None, *, record=False, parallel=True, block=BLOCK, return_state=False,
-                 force_ref=None, mn_noise=None):
+                 force_ref=None, mn_noise=None, force_norm=None):
     """Same contract as :func:`neuroevo.sim.closed_loop.run_closed_loop`, same bits, faster.
 
     ``net``: ``genomes.NetworkArrays`` (``n_pop`` networks); ``pj, pmu, pm``: plant
     kernel arrays; ``theta0, omega0 (n_ep,)``; ``target, ext_torque (n_ep, n_steps)``;
     ``noise``: optional ``(n_pop * n_ep, n_steps, n_in)``; ``force_ref``: optional
-    ``(n_ep, n_steps)`` muscle-1 force reference [N] of a force task; ``block``: pairs per lockstep
+    ``(n_ep, n_steps)`` muscle-1 force reference [N] of a force task, ``force_norm`` its
+    relative error's optional normaliser (as ``run_closed_loop``); ``block``: pairs per lockstep
     block (results do not depend on it); ``mn_noise``: optional ``genomes.mn_noise.MnNoise``
     (as ``run_closed_loop``).  Returns ``(scalars, spikes_per_mu, diverged,
     trace)`` as ``run_closed_loop`` does, and with ``return_state`` the final
@@ -510,7 +512,7 @@ def run_lockstep(net, pj, pmu, pm, theta0, omega0, target, ext_torque, settle_st
         has_noise = True
     knet = _kernel_net(net)
     cmd = command_table(target, knet.cmd_centers, knet.cmd_width, knet.cmd_rate_max, knet.cmd_rate_base)
-    fref_a, has_fref = force_ref_array(force_ref, n_ep, n_steps)
+    fref_a, has_fref = force_ref_array(force_ref, n_ep, n_steps, force_norm)
     ep = EpisodeArrays(theta0, omega0, target, ext, int(settle_steps), noise_a, bool(has_noise), cmd,
                        fref_a, bool(has_fref))
     in_stride = 8 * ((n_in + 7) // 8)  # a lane's input spikes in whole uint64 words (_deliver)

@@ -50,6 +50,9 @@ class Episodes:
             (``levels``; 0 where a step is not scored), or None (the angle tasks): the
             kernels then score the relative force error instead of the angle error
             (:mod:`neuroevo.sim.closed_loop`, ``error_rms``).
+        force_norm: ``(n_ep, n_steps)`` the relative force error's normaliser per step [N]
+            (the cyclic ``levels`` task's mean level force, where its ``force_ref`` is the
+            instantaneous target), or None: the normaliser is ``force_ref`` itself.
     """
 
     theta0: np.ndarray
@@ -60,6 +63,7 @@ class Episodes:
     settle_steps: int
     plant_overrides: dict = field(default_factory=dict)
     force_ref: np.ndarray | None = None
+    force_norm: np.ndarray | None = None
 
     @property
     def n_episodes(self) -> int:

@@ -35,7 +35,9 @@ pi; muscle 1 flexes toward 0, muscle 2 extends toward pi):
 - ``levels``: hold force levels (fractions of muscle 1's maximal isometric
   force, default 2, 5, 10, 20 %, 4 s each, in an order drawn per episode)
   with the limb resting on a support (isometric); scored on the force error
-  relative to each level (:class:`LevelsTask`).
+  relative to each level (:class:`LevelsTask`); with ``cycle_hz`` > 0 the target
+  cycles around each level (``1 + cycle_amplitude sin(2 pi cycle_hz t)``, phase 0
+  at each level's start), the error still relative to the level's mean.
 
 Every kind has ``episodes``, ``duration_s``, ``settle_s`` (the angle-error RMS
 is taken over steps at or after ``settle_s``), ``resample_each_generation`` and
@@ -61,7 +63,8 @@ import math
 from typing import Annotated, Any, Literal, Optional, Union
 
 import numpy as np
-from pydantic import Field, TypeAdapter, ValidationError, model_validator
+from pydantic import (Field, TypeAdapter, ValidationError, ValidationInfo, field_validator,
+                      model_serializer, model_validator)
 
 from core import libm
 from core.errors import UserError
@@ -409,6 +412,13 @@ class RampTask(TaskBase):
         return peak * self.profile(t)
 
 
+#: Upper bound of ``task.cycle_hz`` [Hz]: the Nyquist frequency of the default 10 ms plant step
+#: (a finer step still allows no more: a muscle's force cannot follow a faster cycle anyway).
+CYCLE_HZ_MAX = 50.0
+#: ``task.cycle_amplitude`` of a cyclic level that leaves it unset [-].
+CYCLE_AMPLITUDE_DEFAULT = 0.5
+
+
 class LevelsTask(TaskBase):
     """Hold a sequence of force levels isometrically: the limb rests on a support.
 
@@ -433,17 +443,39 @@ class LevelsTask(TaskBase):
     default ``level_s = duration_s / len(force_levels)``, one round: 4 s each in the default 16 s);
     each round holds every level once for ``level_s``, in an order drawn per
     episode and round (``rng.permutation`` of the episode's stream,
-    :func:`episode_rng`).  The command neurons are told the level as their
-    "target angle" ``level * pi`` [rad] (the drive proportional to the wanted force;
-    the trace's ``target`` column carries it).
+    :func:`episode_rng`).  The command neurons are told the target force as their
+    "target angle" ``target / F1_max * pi`` [rad] (the drive proportional to the wanted
+    force: ``level * pi`` for a constant level; the trace's ``target`` column carries it).
+
+    Cyclic levels (``cycle_hz`` > 0; Lai, Biewener & Wakeling 2018's fast task against a
+    slow isometric one of the same mean): the target on step ``k`` of a level is
+    ``level F1_max (1 + a sin(2 pi f t_in))`` with ``f = cycle_hz``, ``a =
+    cycle_amplitude`` (default 0.5) and ``t_in = k_in dt`` the start of the step measured
+    from the start of its level (``k_in`` the step within the level, as ``t`` of every
+    task is the step's start).  Phase 0 at the start of every level: each level begins
+    at its mean, so the jump from one level to the next is the constant task's, and
+    every level, whatever its place in the drawn order, meets the same phases at the same
+    time into it (the phase does not depend on the order, which would otherwise make
+    one level's scored window start at a trough and another's at a crest).  When
+    ``f (level_s - level_settle_s)`` is a whole number (3 Hz over the default 3 s: 9
+    cycles) the scored window holds whole cycles and the target's mean over it is the
+    level.  The command neurons are told the instantaneous target, so a controller can
+    follow the cycle.  ``cycle_hz = 0`` (the default) is the constant level, bit for bit.
 
     Score (the kernels' ``error_rms``, the ``error`` fitness term): the RMS of the
-    relative error ``(F_1 - level F1_max) / (level F1_max)`` over every step at or
+    relative error ``(F_1 - target) / (level F1_max)`` over every step at or
     after ``level_settle_s`` into its level (default a quarter of ``level_s``: 1 s).
-    Every level has the same number of scored steps, so the score is
-    ``sqrt(mean over levels of each level's mean squared relative error)``: low
-    levels weigh as much as high ones (Senn et al. 1997).  ``settle_s`` keeps its
-    meaning for the other metrics (the ``force_cv`` window starts there).
+    The normaliser is the level's mean force ``level F1_max``, not the instantaneous
+    target: dividing by the target would weigh an error near a trough (target
+    ``level F1_max (1 - a)``) ``(1 + a) / (1 - a)`` times (3 at ``a = 0.5``) more than
+    the same error at a crest, and would blow up as ``a`` nears 1, so the phases
+    would not count alike; with the mean, a force stuck at the mean scores
+    ``a / sqrt(2)`` over whole cycles (the RMS of ``a sin``), whatever the level.
+    For a constant level the two are the same.  Every level has the same number of
+    scored steps, so the score is ``sqrt(mean over levels of each level's mean squared
+    relative error)``: low levels weigh as much as high ones (Senn et al. 1997).
+    ``settle_s`` keeps its meaning for the other metrics (the ``force_cv`` window
+    starts there).
     """
 
     name: Literal["levels"] = "levels"
@@ -460,6 +492,48 @@ class LevelsTask(TaskBase):
     angle_deg: AngleDeg = Field(90.0, description="joint angle of the support the limb rests on [deg]")
     load_nm: float = Field(0.0, ge=0.0, le=100.0,
                            description="constant torque pressing the limb onto the support [N m]")
+    cycle_hz: float = Field(
+        0.0, ge=0.0, lt=CYCLE_HZ_MAX, allow_inf_nan=False,
+        description="frequency of a cyclic target around each level [Hz] (0: a constant "
+                    f"level; below {CYCLE_HZ_MAX:g} Hz and below the plant step's Nyquist "
+                    "frequency 1/(2 dt))")
+    cycle_amplitude: Optional[float] = Field(
+        None, ge=0.0, lt=1.0, allow_inf_nan=False,
+        description="amplitude of the cyclic target, a fraction of the level, in [0, 1) "
+                    "(default 0.5 when cycle_hz > 0; 0 or unset when cycle_hz is 0)")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _default_amplitude(cls, d):
+        # the resolved amplitude goes into the config (and its hash): an unset amplitude of a
+        # cyclic task is the same experiment as one that writes the default 0.5
+        if isinstance(d, dict) and d.get("cycle_amplitude") is None:
+            try:
+                hz = float(d.get("cycle_hz", 0.0))
+            except (TypeError, ValueError):
+                return d                                  # the field's own check names it
+            if hz > 0.0:
+                d = {**d, "cycle_amplitude": CYCLE_AMPLITUDE_DEFAULT}
+        return d
+
+    @field_validator("cycle_amplitude")
+    @classmethod
+    def _amplitude_needs_a_cycle(cls, v, info: ValidationInfo):
+        hz = info.data.get("cycle_hz")
+        if v is not None and v != 0.0 and hz is not None and hz == 0.0:
+            raise ValueError(f"a cycle amplitude ({v:g}) needs task.cycle_hz > 0; with cycle_hz 0 "
+                             "(a constant level) leave it unset or 0")
+        return v
+
+    @model_serializer(mode="wrap")
+    def _omit_constant_cycle(self, handler):
+        # a constant level writes no cycle keys: configs (and config_hash) of the levels
+        # experiments made before these keys existed stay as they were
+        d = handler(self)
+        if isinstance(d, dict) and self.cycle_hz == 0.0:
+            d.pop("cycle_hz", None)
+            d.pop("cycle_amplitude", None)
+        return d
 
     @model_validator(mode="after")
     def _rounds(self):
@@ -487,6 +561,25 @@ class LevelsTask(TaskBase):
     def angle_rad(self) -> float:
         return math.radians(self.angle_deg)
 
+    @property
+    def amplitude(self) -> float:
+        """The cycle's amplitude ``a`` as resolved [-]: ``cycle_amplitude``, 0 for a constant level."""
+        return float(self.cycle_amplitude) if self.cycle_hz > 0.0 and self.cycle_amplitude else 0.0
+
+    def _check_cycle(self, dt: float) -> None:
+        """UserError when the cycle is not below the Nyquist frequency of the plant step ``dt`` [s]."""
+        if self.cycle_hz > 0.0 and not 2.0 * self.cycle_hz * dt < 1.0:
+            raise UserError(f"task.cycle_hz: must be below the Nyquist frequency 1/(2 dt) = "
+                            f"{0.5 / dt:g} Hz of the plant step dt = {dt:g} s, got {self.cycle_hz:g}")
+
+    def shape(self, within: np.ndarray, dt: float) -> np.ndarray:
+        """The target over its level's mean, ``1 + a sin(2 pi f k_in dt)`` [-], at the steps
+        ``within`` ``(n_steps,)`` (each step's index within its level); ones for a constant
+        level (class doc)."""
+        if self.cycle_hz == 0.0:
+            return np.ones(within.shape)
+        return 1.0 + self.amplitude * libm.sin(2.0 * math.pi * self.cycle_hz * (within * float(dt)))
+
     def plant_overrides(self) -> dict[str, Any]:
         return {"obstacle_enabled": True, "obstacle_angle_rad": self.angle_rad, "obstacle_dir": 1}
 
@@ -505,17 +598,23 @@ class LevelsTask(TaskBase):
         from plant.step import net_torque
         from neuroevo.sim.loads import flexor_forces
 
+        self._check_cycle(float(plant_params.dt_s))
         th = self.angle_rad
         f1, f2 = flexor_forces(plant_params, th)
         pj = plant_params.kernel_arrays().pj
         g = geometry(th, pj[L.PJ_L1], pj[L.PJ_L2], pj[L.PJ_L3], pj[L.PJ_RHO1], pj[L.PJ_RHO3])
         top = max(self.force_levels)
-        press = float(net_torque(pj, th, 0.0, top * f1, f2, g[0], g[2], g[10], 0.0)[0]) + self.load_nm
+        peak = top * (1.0 + self.amplitude)   # a cyclic level's crest; the level itself if constant
+        press = float(net_torque(pj, th, 0.0, peak * f1, f2, g[0], g[2], g[10], 0.0)[0]) + self.load_nm
         if not press > 0.0:
+            what = (f"the level {top:g} of muscle 1's maximal force ({top * f1:.4g} N)"
+                    if self.amplitude == 0.0 else
+                    f"the level {top:g} at its cycle's crest ({peak:g} = level * (1 + "
+                    f"cycle_amplitude) of muscle 1's maximal force, {peak * f1:.4g} N)")
             raise UserError(
-                f"task.force_levels: the level {top:g} of muscle 1's maximal force ({top * f1:.4g} N) "
-                f"lifts the limb off its support at {self.angle_deg:g} deg (it would leave "
-                f"{press:.4g} N m pressing the limb down, <= 0); lower it or raise task.load_nm")
+                f"task.force_levels: {what} lifts the limb off its support at {self.angle_deg:g} deg "
+                f"(it would leave {press:.4g} N m pressing the limb down, <= 0); lower it, lower "
+                f"task.cycle_amplitude or raise task.load_nm")
 
     def order(self, rng: np.random.Generator) -> np.ndarray:
         """Indices into ``force_levels`` of every level segment of an episode ``(n_segments,)``: one
@@ -538,24 +637,39 @@ class LevelsTask(TaskBase):
     def _episode(self, rng, t, target_out, ext_out):
         lv = np.asarray(self.force_levels)[self.order(rng)]
         dt = float(t[1] - t[0]) if t.shape[0] > 1 else self.level_time_s
-        seg, _ = self._segments(t.shape[0], dt, lv.shape[0])
-        target_out[:] = lv[seg] * math.pi
+        seg, within = self._segments(t.shape[0], dt, lv.shape[0])
+        if self.cycle_hz == 0.0:
+            target_out[:] = lv[seg] * math.pi
+        else:
+            target_out[:] = lv[seg] * self.shape(within, dt) * math.pi
         return self.angle_rad, 0.0
 
     def make_episodes(self, seed: int, generation: int, dt: float, plant=None) -> Episodes:
-        """As :meth:`TaskBase.make_episodes`, plus ``force_ref``: ``level F1_max`` [N] on the
-        scored steps of each level (``level_settle_s`` after its start and later), 0 elsewhere."""
+        """As :meth:`TaskBase.make_episodes`, plus ``force_ref`` ``(n_episodes, n_steps)``: the
+        target force ``level F1_max (1 + a sin(...))`` [N] (``level F1_max`` for a constant
+        level) on the scored steps of each level (``level_settle_s`` after its start and
+        later), 0 elsewhere; and for a cyclic level ``force_norm``, the level's mean force
+        ``level F1_max`` [N] on the same steps (the error's normaliser; None for a constant
+        level, whose normaliser is ``force_ref`` itself)."""
         import dataclasses
 
+        self._check_cycle(float(dt))
         ep = super().make_episodes(seed, generation, dt, plant=plant)
         f1 = self.f1_max_n(plant)
         g = int(generation) if self.resample_each_generation else 0
         ref = np.zeros((ep.n_episodes, ep.n_steps))
+        norm = np.zeros((ep.n_episodes, ep.n_steps)) if self.cycle_hz > 0.0 else None
         for e in range(ep.n_episodes):
             lv = np.asarray(self.force_levels)[self.order(episode_rng(seed, g, e))]  # the same draws
             seg, within = self._segments(ep.n_steps, float(dt), lv.shape[0])
-            ref[e] = np.where(within >= int(round(self.level_settle_time_s / dt)), lv[seg] * f1, 0.0)
-        return dataclasses.replace(ep, force_ref=ref)
+            scored = within >= int(round(self.level_settle_time_s / dt))
+            if norm is None:
+                ref[e] = np.where(scored, lv[seg] * f1, 0.0)
+            else:
+                mean = lv[seg] * f1
+                ref[e] = np.where(scored, mean * self.shape(within, float(dt)), 0.0)
+                norm[e] = np.where(scored, mean, 0.0)
+        return dataclasses.replace(ep, force_ref=ref, force_norm=norm)
 
 
 #: The task models by name.
