@@ -9,7 +9,7 @@ Quick use::
     run = genomes.run_network(net, np.full((10, 100, net.n_in), 50.0))
 """
 
-import core.jit  # noqa: F401,E402  (first: numba cache keyed by code version, see core/jit.py)
+import plant.jit  # noqa: F401,E402  (first: numba cache keyed by code version, see plant/jit.py)
 
 from genomes.network import (  # noqa: F401
     NetworkArrays, NetworkRun, NetworkState, alloc_state, build_network_arrays,

@@ -42,7 +42,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from genomes.mn_noise import NoiseParams
 from genomes.network import NetworkArrays, build_network_arrays
-from core.errors import UserError
+from plant.errors import UserError
 from plant.layout import N_SENS, SENSOR_NAMES
 
 __all__ = ["DirectEncodingParams", "DirectEncoding", "CommonDriveParams", "CommonDriveEncoding",

@@ -22,7 +22,7 @@ file in the same folder, fsync, rename).  Nothing is ever unpickled or
 evaluated.
 
 Every refusal is a :class:`GenomeFileError` (a ``ValueError`` and a
-:class:`core.errors.UserError`) with one line naming the file and the
+:class:`plant.errors.UserError`) with one line naming the file and the
 problem: not JSON, not a genome file, unknown format version, unknown
 encoding, bad encoding parameters, missing key, wrong gene length, NaN / inf
 or non-numeric genes.
@@ -40,7 +40,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from genomes.encodings import ENCODINGS, encoding_from_dict
-from core.errors import UserError
+from plant.errors import UserError
 
 __all__ = [
     "FORMAT", "VERSION", "GenomeFileError", "GenomeRecord", "PopulationRecord",

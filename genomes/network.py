@@ -29,7 +29,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from core import libm
+from plant import libm
 from genomes.encoders import encoder_increments, encoder_step
 from genomes.mn_noise import no_mn_noise, noise_bias, noise_start
 from genomes.neurons import lif_propagators, lif_step

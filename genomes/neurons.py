@@ -32,7 +32,7 @@ import math
 import numpy as np
 from numba import njit
 
-from core import libm
+from plant import libm
 
 __all__ = ["lif_propagators", "lif_step", "analytic_isi"]
 

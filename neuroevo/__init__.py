@@ -13,7 +13,7 @@ The public API (``import neuroevo as ne``; ``neuroevo.api`` for the details)::
     ne.Run, ne.Episode, ne.Champion, ne.Metrics, ne.UserError (a ValueError)
 
 Importing the package is light and changes nothing process-wide beyond what
-``core.jit`` does (the numba cache folder keyed by the code version, which must be
+``plant.jit`` does (the numba cache folder keyed by the code version, which must be
 set before any ``njit(cache=True)`` decoration; moving that is issue 23 §3's, not
 done here): every name above is resolved on first use by the module
 ``__getattr__`` (PEP 562), so ``import neuroevo`` imports neither numba kernels nor
@@ -29,7 +29,7 @@ fitness) -> ``backends`` (local, Dask) -> ``view`` (plots, Foxglove) -> ``runs``
 ``plot`` and ``cli`` on top.
 """
 
-import core.jit  # noqa: F401  (first: numba cache keyed by code version, see core/jit.py)
+import plant.jit  # noqa: F401  (first: numba cache keyed by code version, see plant/jit.py)
 
 __all__ = ["evaluate", "Metrics", "load_config", "evolve", "load_run", "recruitment", "Run",
            "Episode", "Champion", "UserError", "plot", "study"]
@@ -52,7 +52,7 @@ def __getattr__(name):
     elif name == "Champion":
         from neuroevo.runs import champion as mod
     elif name == "UserError":
-        from core import errors as mod
+        from neuroevo import errors as mod
     elif name == "plot":
         import neuroevo.plot as value
     elif name == "study":

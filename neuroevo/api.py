@@ -25,7 +25,7 @@ from typing import Any, Mapping, Optional, Sequence
 
 import numpy as np
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.config import FITNESS_TERMS, ExperimentConfig, load_experiment, validate_dict
 from neuroevo.runs import checkpoint as ck
 from neuroevo.runs.champion import Champion, find_champion, generation_record, read_records

@@ -82,7 +82,7 @@ def _child(spec: dict) -> None:
 
 def _spawn(experiment, overrides, cache_dir, run_dir, kernel=None) -> dict:
     """Run one case in a fresh subprocess; ``cache_dir`` None: the numba cache every run
-    of this checkout uses (``core.jit``'s folder, or the user's ``NUMBA_CACHE_DIR``)."""
+    of this checkout uses (``plant.jit``'s folder, or the user's ``NUMBA_CACHE_DIR``)."""
     env = dict(os.environ)
     if cache_dir is not None:
         env["NUMBA_CACHE_DIR"] = str(cache_dir)

@@ -20,7 +20,7 @@ Subcommands (``neuroevo SUBCOMMAND --help`` for each)::
 Exit status: 0 success; 2 user error (bad or missing file, bad key, type or
 range, unknown name, refused resume, run folder in use, disk full): one line on
 stderr, no traceback (the library raises ``ValueError`` for bad input, its
-``core.errors.UserError`` among them; this module alone maps them to exit 2); 1 anything else (an internal error, with its traceback);
+``neuroevo.errors.UserError`` among them; this module alone maps them to exit 2); 1 anything else (an internal error, with its traceback);
 130 / 143 interrupted by SIGINT / SIGTERM (run and resume first checkpoint the
 last complete generation and say so in one line).
 """
@@ -35,7 +35,7 @@ from typing import Optional, Sequence
 
 import yaml
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 
 __all__ = ["main", "build_parser"]
 

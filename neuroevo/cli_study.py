@@ -18,7 +18,7 @@ import json
 import pathlib
 import sys
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 
 __all__ = ["add_parser", "cmd_schema"]
 

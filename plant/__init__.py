@@ -11,7 +11,7 @@ Public API::
     tr = simulate(p, pulses, theta0=1.2)    # pulses: (n_steps, p.n_mu) bool
 """
 
-import core.jit  # noqa: F401  (first: points the numba cache at this code version)
+import plant.jit  # noqa: F401  (first: points the numba cache at this code version)
 from plant.params import PlantArrays, PlantParams, PlantParamsError
 from plant.simulate import Trajectory, simulate, simulate_batch
 

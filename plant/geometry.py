@@ -12,7 +12,7 @@ range ends (3c)/(3d) and (47c)/(47d) are 0/0: the seed's limits are used there
 
 import math
 
-from core.jit import law
+from plant.jit import law
 
 PI = math.pi
 

@@ -7,7 +7,7 @@ D = thetaddot [rad/s^2], D' = dD/dtheta [1/s^2].
 
 import math
 
-from core.jit import law
+from plant.jit import law
 
 from plant.muscle import unit_step
 

@@ -9,7 +9,7 @@ them.  Departures from the literal seed are numbered as in
 
 import math
 
-from core.jit import inlined, law, law_inline
+from plant.jit import inlined, law, law_inline
 from plant.vecmath import exp_v
 
 from plant.layout import (
@@ -237,5 +237,5 @@ def motor_unit_update(l, A, dA, qc, x1_old, x1dot_old, K0, alpha_s, a, b, dt,
 
 
 #: ``motor_unit_update`` inlined by numba into its caller: the build the step's
-#: unit loop uses, so that loop has no call left and vectorises (core.jit).
+#: unit loop uses, so that loop has no call left and vectorises (plant.jit).
 motor_unit_update_inline = inlined(motor_unit_update)

@@ -39,7 +39,7 @@ from typing import Any, Literal, NamedTuple
 
 import numpy as np
 
-from core import libm
+from plant import libm
 from plant import layout as L
 from plant import pool
 from plant.formulas import (  # the seed's constants and formulas, re-exported

@@ -7,7 +7,7 @@ drive is a rate [Hz], linear in its stimulus, clipped to ``[0, rate_max]``.
 The gains are plant parameters (``docs/parameters.md``).
 """
 
-from core.jit import law
+from plant.jit import law
 
 from plant.layout import (
     PJ_CHI, PJ_G_CUT, PJ_G_IA_L, PJ_G_IA_V, PJ_G_IB, PJ_G_II, PJ_G_III,

@@ -4,7 +4,7 @@ Both run one numba kernel with ``prange`` over individuals around
 ``plant.step.plant_step``; ``simulate`` is the batch of one.  The kernel is
 built twice from the same source, ``parallel=True`` (the default) and
 ``parallel=False`` (``parallel=False`` argument; for the bitwise-equality
-test), both cached (``core.jit.parallel_and_serial``), and the two agree bit for bit because individuals never interact.
+test), both cached (``plant.jit.parallel_and_serial``), and the two agree bit for bit because individuals never interact.
 
 Row ``k`` of every per-step array is the state after step ``k + 1``, i.e. at
 time ``(k + 1) dt``; ``force`` is the force used during that step (computed at
@@ -20,7 +20,7 @@ from plant.layout import (
     JS_CONTACT_F, JS_LIMIT, JS_OMEGA, JS_THETA, MO_FORCE, MO_LENGTH, MO_VELOCITY,
     MS_C0, MS_QC, MS_REGION, MS_TSEC, MS_X1, N_SENS, NJS, NMO, NMS, SENSOR_NAMES,
 )
-from core.jit import parallel_and_serial
+from plant.jit import parallel_and_serial
 from plant.step import plant_init, plant_step
 
 

@@ -17,7 +17,7 @@ One step from t - dt to t, in the seed's order:
 
 import math
 
-from core.jit import law, law_inline
+from plant.jit import law, law_inline
 
 from plant.geometry import geometry
 from plant.layout import (
@@ -299,7 +299,7 @@ def plant_step(pj, pmu, pm, js, ms, mo, sens, pulses, ext_torque):
             l1p, A1p, dA1p, l2p, A2p, dA2p, l1n, A1n, dA1n, l2n, A2n, dA2n)
     n_mu = pmu.shape[1]
     # Two passes over the units, each a loop LLVM vectorises across units: no
-    # call survives inlining, the ms/pmu rows are contiguous, and core.jit
+    # call survives inlining, the ms/pmu rows are contiguous, and plant.jit
     # raises LLVM's limit on the runtime aliasing checks such loops need.
     for u in range(n_mu):
         _store_drive(pmu, ms, u, pulses, decimate)

@@ -14,13 +14,13 @@ alone declines to inline into a caller as large as ``plant_step``) and LLVM
 vectorises the caller's loop.
 """
 
-import core.jit  # noqa: F401  (first: points the numba cache at this code version)
+import plant.jit  # noqa: F401  (first: points the numba cache at this code version)
 
 from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
-from core.jit import law_inline
+from plant.jit import law_inline
 
 __all__ = ["exp_v"]
 

@@ -5,9 +5,11 @@ inside functions too (a lazy import is still a dependency).  The layers, lowest
 first; a module may import its own layer and the ones below, never above:
 
 ====  ===========================================================================
- 0    ``core``                  errors, numba configuration, code version
- 1    ``plant``                 the musculoskeletal plant (its kernels)
- 2    ``genomes``               encodings, the spiking network (its kernels)
+ 0    ``plant``                 the musculoskeletal plant (its kernels), and what every
+                                package stands on: ``plant.errors`` (``UserError``),
+                                ``plant.jit`` (the numba configuration), ``plant.libm``
+ 1    ``genomes``               encodings, the spiking network (its kernels)
+ 2    ``neuroevo.errors``, ``neuroevo.version``   (the error re-exported, the code version)
  3    ``neuroevo.sim``          tasks, the closed-loop kernel, evaluate, episode traces;
       ``neuroevo.analysis.recruitment`` (metrics of one trace, used by the plots) and
       ``neuroevo.analysis.order_stats`` (tau_b, its null, the recruitment range)
@@ -32,12 +34,12 @@ import pathlib
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-PACKAGES = ("core", "plant", "genomes", "neuroevo")
+PACKAGES = ("plant", "genomes", "neuroevo")
 
 LAYERS = [
-    ("core",),
     ("plant",),
     ("genomes",),
+    ("neuroevo.errors", "neuroevo.version"),
     ("neuroevo.sim", "neuroevo.analysis.recruitment", "neuroevo.analysis.order_stats"),
     ("neuroevo.config",),
     ("neuroevo.evolution",),
@@ -115,7 +117,7 @@ def layer_of(module: str) -> int:
 
 
 def test_every_module_has_a_layer():
-    assert {"core.errors", "plant.step", "genomes.network", "neuroevo.sim.closed_loop",
+    assert {"plant.errors", "neuroevo.errors", "neuroevo.version", "plant.step", "genomes.network", "neuroevo.sim.closed_loop",
             "neuroevo.config.load", "neuroevo.cli"} <= set(MODULES)
     for m in MODULES:
         layer_of(m)
@@ -188,12 +190,11 @@ def test_the_checker_sees_a_violation():
 
 
 @pytest.mark.parametrize("pkg,allowed", [
-    ("core", ()),
-    ("plant", ("core",)),
-    ("genomes", ("core", "plant")),
+    ("plant", ()),
+    ("genomes", ("plant",)),
 ])
 def test_base_packages(pkg, allowed):
-    """core imports nothing of the project; plant only core; genomes only core and plant."""
+    """plant imports nothing of the project but itself; genomes only plant."""
     bad = [f"{m} imports {d}" for m, deps in sorted(GRAPH.items())
            if m == pkg or m.startswith(pkg + ".")
            for d in sorted(deps)

@@ -43,7 +43,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.evolution.loop import genome_sha256
 from neuroevo.analysis.recruitment import (TYPE_NAMES, random_assignment, recruitment_metrics,
                                            size_order_assignment, unit_sizes)

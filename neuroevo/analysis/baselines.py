@@ -39,8 +39,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from core import libm
-from core.errors import UserError
+from plant import libm
+from neuroevo.errors import UserError
 
 __all__ = ["BASELINES", "DEFAULT_KNOBS", "size_principle", "size_principle_genes", "make_baseline"]
 

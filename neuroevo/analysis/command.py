@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pathlib
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 
 __all__ = ["write_analysis_plots"]
 

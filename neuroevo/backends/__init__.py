@@ -26,7 +26,7 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.backends.local import Backend, LocalBackend
 from neuroevo.backends.spec import (EvalSpec, Evaluator, auto_batch_count, batch_ranges, build_spec,
                                     built_objects, check_genes, concat_metrics, default_evaluator,

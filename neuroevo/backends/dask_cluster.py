@@ -14,7 +14,7 @@ Where the workers come from:
 
 - ``scheduler="tcp://HOST:PORT"``: connect to a running cluster (e.g. one a
   SLURM/PBS job started with ``dask-jobqueue``, see ``docs/cluster.md``).  An
-  unreachable scheduler raises :class:`core.errors.UserError` after
+  unreachable scheduler raises :class:`neuroevo.errors.UserError` after
   ``connect_timeout`` seconds, naming the address.
 - ``workers=N``: start a ``LocalCluster`` of ``N`` worker *processes* with
   ``threads_per_worker`` threads each, closed again by :meth:`DaskBackend.close`.
@@ -29,7 +29,7 @@ and the first :meth:`DaskBackend.evaluate` warms every worker once with a
 one-individual evaluation, so numba compiles (or loads its on-disk cache)
 once per worker before the real batches are sent.  The warm-up also checks
 that each worker runs the same result-deciding sources as the client
-(``core.version.code_version``) and refuses a worker that does not.
+(``neuroevo.version.code_version``) and refuses a worker that does not.
 
 Start-up: a ``LocalCluster`` whose worker process dies while it starts is
 closed and started once more; a second failure is one ``UserError`` line.
@@ -63,8 +63,8 @@ from neuroevo.backends.spec import (
     metrics_from_dict,
     metrics_to_dict,
 )
-from core.errors import UserError
-from core.version import code_version
+from neuroevo.errors import UserError
+from neuroevo.version import code_version
 
 __all__ = ["DaskBackend"]
 
@@ -104,7 +104,7 @@ def _run_batch(evaluator: Evaluator, spec_d: dict, genes: np.ndarray, generation
 
 
 def _code_version() -> str:
-    """sha256 of the result-deciding sources (``core.version.code_version``)."""
+    """sha256 of the result-deciding sources (``neuroevo.version.code_version``)."""
     return code_version()["sha256"]
 
 

@@ -6,7 +6,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.backends.spec import EvalSpec, Evaluator, built_objects, check_genes, default_evaluator
 
 __all__ = ["Backend", "LocalBackend"]

@@ -26,7 +26,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 
 __all__ = [
     "EvalSpec",

@@ -1,7 +1,7 @@
 """Loading an experiment: YAML text -> validated :class:`ExperimentConfig`, with overrides.
 
 Only ``yaml.compose`` / ``yaml.safe_load`` are used.  Every error is one line
-``FILE:LINE: key.path: what was expected`` raised as :class:`core.errors.UserError`
+``FILE:LINE: key.path: what was expected`` raised as :class:`neuroevo.errors.UserError`
 (see :mod:`neuroevo.config.yaml_errors`).
 
 Beyond the schema, :func:`validate_dict` checks what needs the other packages:
@@ -20,7 +20,7 @@ import yaml
 from pydantic import ValidationError
 
 import genomes
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.config.encoding import encoding_params_dict
 from neuroevo.config.experiment import ExperimentConfig, resolved_dict
 from neuroevo.config.yaml_errors import describe, format_error, where

@@ -1,7 +1,7 @@
 """The linear algebra of the Cholesky CMA-ES, in numba loops whose summation order is fixed.
 
 Every kernel here is compiled with the project's one numba configuration
-(``core.jit.law``: ``njit(cache=True, error_model="numpy", _nrt=False)``), so it
+(``plant.jit.law``: ``njit(cache=True, error_model="numpy", _nrt=False)``), so it
 allocates nothing: the caller passes the output and work arrays.  The kernels
 use only ``+ - * /`` and ``math.sqrt``, which IEEE 754 rounds exactly, and every
 sum runs in the order written below (index ascending).  numba enables no
@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import math
 
-import core.jit  # noqa: F401  (first: points the numba cache at this code version)
-from core.jit import law
+import plant.jit  # noqa: F401  (first: points the numba cache at this code version)
+from plant.jit import law
 
 __all__ = ["sample_rows", "weighted_mean", "solve_lower", "sum_of_squares", "scale_upper",
            "rank_one_update", "rank_many_update", "cholesky_upper", "covariance_of"]

@@ -17,7 +17,7 @@ Which genome (the functions ``replay`` and ``inspect`` use, not copies):
 
 The run folder supplies the encoding, the plant (the motor-unit mapping) and
 the task (the encoders' noise) for the metadata.  Bad input raises
-:class:`core.errors.UserError` with one line: an unknown format, a genome of
+:class:`neuroevo.errors.UserError` with one line: an unknown format, a genome of
 another encoding, an output path in a missing folder, no checkpoint.
 """
 
@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.evolution.loop import genome_sha256
 
 __all__ = ["EXPORT_FORMATS", "ExportResult", "export_run"]

@@ -56,7 +56,7 @@ import numpy as np
 
 import nir
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 
 __all__ = [
     "FORMAT", "FORMAT_VERSION", "NIRExportWarning", "controller_to_nir", "genome_to_nir",

@@ -31,7 +31,7 @@ from typing import Any, Mapping, Optional, Sequence
 
 import numpy as np
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.evolution.loop import genome_sha256
 from neuroevo.runs import checkpoint as ck
 

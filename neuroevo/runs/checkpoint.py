@@ -14,7 +14,7 @@ checkpoints are removed.
 
 JSON keys: ``format`` (= :data:`FORMAT`), ``version`` (= :data:`VERSION`),
 ``generation``, ``config_hash`` (``config.config_hash``), ``config`` (the
-resolved config), ``code_version`` (``core.version.code_version``, re-exported here), ``npz`` (file name),
+resolved config), ``code_version`` (``neuroevo.version.code_version``, re-exported here), ``npz`` (file name),
 ``npz_sha256``, ``state`` (``Evolution.get_state()``'s JSON part: logbook,
 Python random state, CMA-ES scalars, counters).
 
@@ -35,8 +35,8 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from core.errors import UserError
-from core.version import RESULT_NEUTRAL, RESULT_PACKAGES, code_version, result_sources  # noqa: F401
+from neuroevo.errors import UserError
+from neuroevo.version import RESULT_NEUTRAL, RESULT_PACKAGES, code_version, result_sources  # noqa: F401
 
 __all__ = ["FORMAT", "VERSION", "CKPT_DIR", "write_checkpoint", "list_checkpoints",
            "load_checkpoint", "load_latest", "code_version", "atomic_write_bytes",

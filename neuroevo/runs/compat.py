@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import json
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.config import ExperimentConfig, RESULT_NEUTRAL_KEYS, config_hash, resolved_dict
 from neuroevo.runs import checkpoint as ck
 

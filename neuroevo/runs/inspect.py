@@ -14,7 +14,7 @@ from typing import Callable, Optional
 import numpy as np
 
 import genomes
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.config import FITNESS_TERMS
 from neuroevo.runs import checkpoint as ck
 from neuroevo.runs.champion import find_champion, read_records

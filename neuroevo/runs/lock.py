@@ -1,7 +1,7 @@
 """One writer per run folder: an exclusive ``fcntl.flock`` on ``RUN_DIR/.neuroevo.lock``.
 
 ``run``, ``resume`` and ``study`` hold :func:`run_lock` for the whole time they
-write into a run folder; a second writer gets :class:`core.errors.UserError`
+write into a run folder; a second writer gets :class:`neuroevo.errors.UserError`
 ``"DIR is in use by pid N"`` (exit status 2 on the command line).  Readers
 (``inspect``, ``replay``, ``analyze``) never take it.
 
@@ -30,7 +30,7 @@ import pathlib
 import time
 from typing import Iterator
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 
 __all__ = ["LOCK_NAME", "run_lock", "RunLocked"]
 

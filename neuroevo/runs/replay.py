@@ -48,7 +48,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from neuroevo.view import foxglove as fx
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.evolution.loop import genome_sha256
 from neuroevo.runs.champion import same_bits
 from neuroevo.runs.mcap_json import JsonMcapWriter

@@ -33,7 +33,7 @@ from neuroevo.config import (ExperimentConfig, FITNESS_TERMS,
                              config_hash, parse_experiment, resolve_encoding, resolve_plant,
                              resolved_dict, validate_dict)
 import genomes
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.evolution.loop import Evolution, GenerationResult, genome_sha256
 from neuroevo.runs.inspect import inspect_run, pareto_front  # noqa: F401  (re-exported)
 from neuroevo.runs.compat import check_compatible

@@ -82,7 +82,7 @@ from typing import Any, Callable, Mapping
 import jsonschema
 import numpy as np
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.evolution.loop import genome_sha256
 from neuroevo.runs.mcap_json import (JsonMcapWriter, McapContents, _chmod_default, _fsync_dir,
                                 read_json_mcap,

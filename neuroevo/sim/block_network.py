@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from core.jit import law_inline  # first: the numba cache folder keyed by the code version
+from plant.jit import law_inline  # first: the numba cache folder keyed by the code version
 from neuroevo.sim.lanes import I_ALIVE, I_K
 
 __all__ = []

@@ -91,7 +91,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from core.jit import parallel_and_serial  # first: the numba cache folder keyed by the code version
+from plant.jit import parallel_and_serial  # first: the numba cache folder keyed by the code version
 from genomes.encoders import command_rates, encoder_increments
 from genomes.mn_noise import no_mn_noise, noise_bias, noise_start
 from genomes.network import network_reset, network_substep

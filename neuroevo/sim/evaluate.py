@@ -39,7 +39,7 @@ from typing import Any, Iterator, Sequence
 
 import numpy as np
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.sim.tasks import Episodes, TaskBase, make_task
 
 __all__ = ["Metrics", "evaluate", "numba_threads", "METRIC_FIELDS", "KERNELS", "kernel_function"]
@@ -258,7 +258,7 @@ def evaluate(genomes, encoding, task, plant_params, seed: int, generation: int, 
     Returns
     -------
     :class:`Metrics` with arrays ``(n_pop, n_episodes)`` (``spikes_per_mu``: ``(.., n_mu)``).
-    Bad input raises :class:`core.errors.UserError`; diverging controllers never raise.
+    Bad input raises :class:`neuroevo.errors.UserError`; diverging controllers never raise.
     """
     run_closed_loop = kernel_function(kernel)
     task = make_task(task)

@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-import core.jit  # noqa: F401  (first: the numba cache folder keyed by the code version)
+import plant.jit  # noqa: F401  (first: the numba cache folder keyed by the code version)
 from genomes.encoders import command_rates
 from genomes.network import NetworkArrays
 from neuroevo.sim.closed_loop import METRIC_NAMES, N_METRICS, trace_columns

@@ -70,7 +70,7 @@ import math
 import numpy as np
 from numba import prange
 
-from core.jit import law, law_inline, parallel_and_serial  # first: the numba cache folder keyed by the code version
+from plant.jit import law, law_inline, parallel_and_serial  # first: the numba cache folder keyed by the code version
 from genomes.encoders import encoder_increments
 from genomes.mn_noise import noise_bias, noise_start
 from genomes.network import NetworkArrays, alloc_state

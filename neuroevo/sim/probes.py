@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 
 __all__ = ["PROBES", "PROBE_SEED", "resolve_probe"]
 

@@ -11,7 +11,7 @@ from typing import Annotated, Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 
 __all__ = ["TASK_STREAM", "Episodes", "TaskBase", "episode_rng"]
 

@@ -63,8 +63,8 @@ from typing import Annotated, Any, Literal, Optional, Union
 import numpy as np
 from pydantic import Field, TypeAdapter, ValidationError, model_validator
 
-from core import libm
-from core.errors import UserError
+from plant import libm
+from neuroevo.errors import UserError
 from neuroevo.sim.task_base import (  # re-exported: the shared part of every task
     TASK_STREAM, _ANGLE_MAX_DEG, _ANGLE_MIN_DEG, AngleDeg, Episodes, JitterDeg, TaskBase,
     _check_load, _clip_angle, _jit, _targets_of, episode_rng,

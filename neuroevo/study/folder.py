@@ -15,7 +15,7 @@ import pathlib
 from dataclasses import dataclass
 from typing import Any, Optional
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.study.schema import ResolvedStudy, study_hash
 
 __all__ = ["Study", "load", "STUDY_RESOLVED", "FORMAT", "VERSION", "MUSCLES", "TYPES", "EXTRA_METRICS",

@@ -53,7 +53,7 @@ import time
 import uuid
 from typing import Callable, Optional
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.study.common import (  # noqa: F401 (WORKER_PRELOAD re-exported)
     _RUN_LOCK, WORKER_PRELOAD, _atomic_json, _worker_threads,
     start_forkserver as _start_forkserver,

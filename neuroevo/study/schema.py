@@ -22,7 +22,7 @@ applied (``neuroevo.config.apply_overrides``, as ``--set`` does) and
 ``seed`` set to one of ``seeds``.  :func:`load_study` validates every
 condition against the experiment schema before anything runs; an error names
 the condition (``STUDY.yaml:LINE: conditions.NAME: key: what was expected``)
-and is a :class:`core.errors.UserError` (exit status 2).
+and is a :class:`neuroevo.errors.UserError` (exit status 2).
 
 Keys a condition may not set: ``seed`` (the study's ``seeds`` decide it),
 ``output`` (the run folder is ``DIR/runs/<condition>/seed_<s>``), ``backend``
@@ -39,7 +39,7 @@ from typing import Any, Optional
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 
 __all__ = ["StudyConfig", "ResolvedStudy", "load_study", "parse_study", "study_json_schema",
            "study_hash", "FORBIDDEN_CONDITION_KEYS", "DEFAULT_PROBE", "MAX_PERMUTATIONS"]

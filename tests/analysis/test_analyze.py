@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import genomes
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.analysis.analyze import (PROBES, aggregate_episodes, analyze_genome, analyze_run,
                                        motoneuron_gene_index, permute_motoneurons, resolve_probe)
 from neuroevo.analysis.recruitment import random_assignment

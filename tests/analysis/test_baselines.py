@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import genomes
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.analysis.baselines import BASELINES, make_baseline, size_principle_genes
 from neuroevo.config import load_experiment, resolve_encoding, resolve_plant
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.analysis.analyze import SHUFFLE_STREAM, analyze_genome, permute_motoneurons
 from neuroevo.config import resolve_encoding, resolve_plant, validate_dict
 

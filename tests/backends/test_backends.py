@@ -28,7 +28,7 @@ from neuroevo.backends import (
     make_backend,
     metrics_from_dict,
 )
-from core.errors import UserError
+from neuroevo.errors import UserError
 
 
 # ----------------------------------------------------------------------------- stand-in

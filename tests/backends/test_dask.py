@@ -22,7 +22,7 @@ distributed = pytest.importorskip("distributed")
 
 from neuroevo.backends import EvalSpec, LocalBackend, built_objects, default_evaluator, make_backend  # noqa: E402
 from neuroevo.backends.dask_cluster import DaskBackend  # noqa: E402
-from core.errors import UserError  # noqa: E402
+from neuroevo.errors import UserError  # noqa: E402
 from test_backends import assert_metrics_equal, standin_evaluator, standin_spec  # noqa: E402
 
 #: Folder (set by the cluster fixture, inherited by the worker processes) where

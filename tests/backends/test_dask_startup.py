@@ -12,7 +12,7 @@ import pytest
 
 distributed = pytest.importorskip("distributed")
 
-from core.errors import UserError  # noqa: E402
+from neuroevo.errors import UserError  # noqa: E402
 from neuroevo.backends.dask_cluster import DaskBackend  # noqa: E402
 from test_backends import assert_metrics_equal, standin_evaluator, standin_spec  # noqa: E402
 

@@ -5,7 +5,7 @@ import pytest
 
 from neuroevo.config import (ExperimentConfig, config_hash,
                              load_experiment, parse_experiment, resolved_dict, apply_overrides)
-from core.errors import UserError
+from neuroevo.errors import UserError
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 

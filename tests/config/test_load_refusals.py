@@ -4,7 +4,7 @@ another encoding.  Each is one line on stderr and exit status 2 from the CLI."""
 import numpy as np
 import pytest
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.cli import main
 from neuroevo.config import load_experiment, parse_experiment, resolve_encoding
 

@@ -208,7 +208,7 @@ def test_fitness_class_no_creator():
 
 
 def test_unknown_operator_is_refused_at_config():
-    from core.errors import UserError
+    from neuroevo.errors import UserError
     with pytest.raises(UserError, match="unknown operator 'cx_magic'"):
         parse_experiment("algorithm: {name: ga, crossover: {name: cx_magic}}\n", "t.yaml")
 

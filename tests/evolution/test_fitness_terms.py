@@ -7,7 +7,7 @@ import pytest
 
 import genomes
 import neuroevo
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.config import FITNESS_TERMS, parse_experiment
 from neuroevo.evolution.fitness import metric_of, score_metrics
 from neuroevo.sim.tasks import HoldTask

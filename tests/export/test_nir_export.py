@@ -451,7 +451,7 @@ def test_controller_to_nir_takes_decoded_networks_of_a_population():
     G = controller_to_nir(net, index=2)
     assert "inter" not in G.nodes and "w_exc_inter_d1" not in G.nodes
     assert np.array_equal(G.nodes["motor"].v_leak, net.bias[2])
-    from core.errors import UserError
+    from neuroevo.errors import UserError
     with pytest.raises(UserError, match="index 3"):
         controller_to_nir(net, index=3)
 

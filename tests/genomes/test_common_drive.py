@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import genomes
-from core.errors import UserError
+from neuroevo.errors import UserError
 from genomes import make_encoding, run_network
 
 

@@ -5,7 +5,7 @@ import pytest
 from pydantic import ValidationError
 
 from genomes import ENCODINGS, DirectEncodingParams, make_encoding, run_network
-from core.errors import UserError
+from neuroevo.errors import UserError
 
 # every registered encoding with a few parameter variants (a new encoding adds its own)
 VARIANTS = {

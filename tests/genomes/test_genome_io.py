@@ -8,7 +8,7 @@ import pytest
 from genomes import ENCODINGS, make_encoding
 from genomes.io import (GenomeFileError, load_genome, load_population, save_genome,
                         save_population)
-from core.errors import UserError
+from neuroevo.errors import UserError
 
 # a second variant per encoding (a new encoding adds its own)
 SECOND = {"direct": {"n_inter": 3, "masks": True},

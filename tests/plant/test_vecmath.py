@@ -15,7 +15,7 @@ from numba import njit, typeof
 
 from plant.vecmath import exp_v
 
-_flags = dict(error_model="numpy", _nrt=False)  # core.jit.law, minus the cache
+_flags = dict(error_model="numpy", _nrt=False)  # plant.jit.law, minus the cache
 
 
 @njit(**_flags)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from neuroevo.runs import checkpoint as ck
-from core.errors import UserError
+from neuroevo.errors import UserError
 
 
 def _meta(g):
@@ -91,11 +91,11 @@ def test_code_version_covers_every_result_module():
     root = pathlib.Path(ck.__file__).resolve().parents[2]
     cv = ck.code_version()["sources"]
     for must in ("neuroevo/config/__init__.py", "neuroevo/backends/spec.py", "neuroevo/backends/dask_cluster.py",
-                 "neuroevo/sim/closed_loop.py", "genomes/network.py", "core/jit.py", "plant/step.py"):
+                 "neuroevo/sim/closed_loop.py", "genomes/network.py", "plant/jit.py", "plant/step.py"):
         assert must in cv, must
     assert not any(k.startswith("neuroevo/view/") or k == "neuroevo/cli.py" for k in cv)
     assert all((root / k).is_file() for k in cv)
-    on_disk = {f.relative_to(root).as_posix() for pkg in ("core", "plant", "genomes", "neuroevo")
+    on_disk = {f.relative_to(root).as_posix() for pkg in ("plant", "genomes", "neuroevo")
                for f in (root / pkg).rglob("*.py")}
     neutral = {k for k in on_disk if any(k == n or k.startswith(n + "/") for n in ck.RESULT_NEUTRAL)}
     assert set(cv) == on_disk - neutral
@@ -109,6 +109,6 @@ def test_code_version_is_taken_at_import_not_when_first_asked():
     import sys
     out = subprocess.run(
         [sys.executable, "-c", "import sys, neuroevo.runs.checkpoint; "
-         "print(sys.modules['core.version']._CODE_VERSION is not None)"],
+         "print(sys.modules['neuroevo.version']._CODE_VERSION is not None)"],
         capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "True"

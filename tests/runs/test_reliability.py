@@ -19,7 +19,7 @@ import time
 import numpy as np
 import pytest
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.cli import main
 from neuroevo.runs import checkpoint as ck
 from neuroevo.runs import runlog

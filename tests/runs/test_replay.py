@@ -300,7 +300,7 @@ def test_replay_run_default_is_the_runs_best_and_writes_plots(standin_run, tmp_p
 
 
 def test_replay_run_user_errors(standin_run, tmp_path):
-    from core.errors import UserError
+    from neuroevo.errors import UserError
     from neuroevo.runs.replay import replay_run
     with pytest.raises(UserError, match="generation: 9 is not in the run log"):
         replay_run(standin_run, generation=9, traced_evaluator=_plant_traced)

@@ -14,7 +14,7 @@ import pytest
 
 from neuroevo.runs import checkpoint as ck
 from neuroevo.config import parse_experiment
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.runs.run import inspect_run, resume_run, start_run
 from neuroevo.runs import runlog
 

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.runs.mcap_json import read_json_mcap
 from neuroevo.runs.runlog import (BEST_SCHEMA, STATS_SCHEMA, TOPIC_BEST, TOPIC_STATS, RunLogWriter,
                              read_config, read_generations, read_runlog,

@@ -8,7 +8,7 @@ import pytest
 
 import genomes
 import neuroevo
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.sim.evaluate import METRIC_FIELDS, Metrics
 from neuroevo.sim.tasks import HoldTask, TrackTask, WithdrawTask
 from plant import PlantParams

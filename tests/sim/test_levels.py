@@ -8,7 +8,7 @@ import pytest
 
 import genomes
 import neuroevo
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.sim.evaluate import task_plant
 from neuroevo.sim.task_base import TASK_STREAM
 from neuroevo.sim.tasks import LevelsTask, make_task

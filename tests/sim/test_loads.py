@@ -6,7 +6,7 @@ import pathlib
 import numpy as np
 import pytest
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.sim.loads import holding_capacity_nm, max_flexor_torque_nm
 from neuroevo.sim.tasks import HoldTask, RampTask, make_task
 from plant import PlantParams, simulate_batch

@@ -231,7 +231,7 @@ def test_evaluate_kernels_agree_with_traces(task_name):
 
 def test_evaluate_refuses_unknown_kernel():
     import neuroevo
-    from core.errors import UserError
+    from neuroevo.errors import UserError
 
     enc = genomes.make_encoding("direct")
     with pytest.raises(UserError, match="kernel"):

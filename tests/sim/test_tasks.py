@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.sim.tasks import TASKS, HoldTask, PerturbTask, ReachTask, TrackTask, WithdrawTask, make_task
 from plant import PlantParams
 

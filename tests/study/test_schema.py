@@ -6,7 +6,7 @@ import jsonschema
 import pytest
 import yaml
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.cli import main
 from neuroevo.study.schema import load_study, study_json_schema
 

@@ -1,4 +1,4 @@
-"""core.libm: numpy-shaped exp, expm1, sin, pow with the C library's bits (issue 19).
+"""plant.libm: numpy-shaped exp, expm1, sin, pow with the C library's bits (issue 19).
 
 The reference is Python's ``math`` module, which calls the same C functions:
 equality is bit for bit.  numpy's own ufuncs are not the reference: their loops
@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from core import libm
+from plant import libm
 
 
 @pytest.mark.parametrize("name", ["exp", "expm1", "sin"])

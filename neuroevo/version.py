@@ -18,7 +18,7 @@ __all__ = ["RESULT_PACKAGES", "RESULT_NEUTRAL", "result_sources", "code_version"
 _ROOT = pathlib.Path(__file__).resolve().parent.parent
 
 #: Packages whose sources decide the results of a run (relative to the repo root).
-RESULT_PACKAGES = ("core", "plant", "genomes", "neuroevo")
+RESULT_PACKAGES = ("plant", "genomes", "neuroevo")
 
 #: Parts of those packages that cannot change a run's results (views, exports,
 #: the command line, benchmarks, analysis of finished runs, study bookkeeping,

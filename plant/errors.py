@@ -1,4 +1,8 @@
-"""The one user-facing error class of the workbench."""
+"""The one user-facing error class of the workbench.
+
+Defined here, in the lowest layer, so that ``plant`` and ``genomes`` raise it
+without importing anything above them; :mod:`neuroevo.errors` re-exports it.
+"""
 
 
 class UserError(ValueError):

@@ -31,13 +31,13 @@ from numba import njit
 _ROOT = Path(__file__).resolve().parent.parent
 #: The packages whose files may hold kernels.  They are read as text for the
 #: cache key, never imported: this module imports none of the project.
-_PACKAGES = ("core", "plant", "genomes", "neuroevo")
+_PACKAGES = ("plant", "genomes", "neuroevo")
 
 
 def source_hash() -> str:
     """sha256 (hex) of the sources compiled into kernels, in a fixed order.
 
-    Every file of ``core``, ``plant`` and ``genomes`` (their module constants
+    Every file of ``plant`` and ``genomes`` (their module constants
     are frozen into the machine code), and the ``neuroevo`` modules that
     define kernels (those whose text contains ``njit``), subpackages
     included; editing the CLI or the plots does not invalidate the cache.

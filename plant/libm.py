@@ -11,7 +11,7 @@ numpy found.  Where the C library's own bits end is said in
 docs/architecture.md ("The same bits on every CPU").
 
 Each function takes an array (or a scalar) and returns a new float64 array of
-its shape; the loops are numba kernels (``core.jit.law``: njit, no allocation).
+its shape; the loops are numba kernels (``plant.jit.law``: njit, no allocation).
 """
 from __future__ import annotations
 
@@ -19,8 +19,8 @@ import math
 
 import numpy as np
 
-import core.jit  # noqa: F401  (first: points the numba cache at this code version)
-from core.jit import law
+import plant.jit  # noqa: F401  (first: points the numba cache at this code version)
+from plant.jit import law
 
 __all__ = ["exp", "expm1", "sin", "pow"]
 
