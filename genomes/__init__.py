@@ -9,7 +9,7 @@ Quick use::
     run = genomes.run_network(net, np.full((10, 100, net.n_in), 50.0))
 """
 
-import plant.jit  # noqa: F401,E402  (first: numba cache keyed by code version, see plant/jit.py)
+import plant  # noqa: F401  (first: plant/__init__ configures numba, plant.jit.configure_numba)
 
 from genomes.network import (  # noqa: F401
     NetworkArrays, NetworkRun, NetworkState, alloc_state, build_network_arrays,

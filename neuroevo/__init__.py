@@ -12,24 +12,22 @@ The public API (``import neuroevo as ne``; ``neuroevo.api`` for the details)::
     ne.evaluate(genomes, encoding, task, plant_params, seed, generation, ...)  # one kernel call
     ne.Run, ne.Episode, ne.Champion, ne.Metrics, ne.UserError (a ValueError)
 
-Importing the package is light and changes nothing process-wide beyond what
-``plant.jit`` does (the numba cache folder keyed by the code version, which must be
-set before any ``njit(cache=True)`` decoration; moving that is issue 23 §3's, not
-done here): every name above is resolved on first use by the module
-``__getattr__`` (PEP 562), so ``import neuroevo`` imports neither numba kernels nor
-pydantic, DEAP, scipy or matplotlib, and a script that only reads a run never
-compiles a kernel.
+Importing the package is light and changes nothing process-wide: it sets no
+environment variable, no numba option and no LLVM flag, and touches no file (the
+numba cache folder and the LLVM options are set by ``plant.jit.configure_numba``,
+which ``plant/__init__`` calls before its first kernel is decorated). Every name
+above is resolved on first use by the module ``__getattr__`` (PEP 562), so
+``import neuroevo`` imports neither numba kernels nor pydantic, DEAP, scipy or
+matplotlib, and a script that only reads a run never compiles a kernel.
 
-The subpackages follow the flow of a run (``docs/architecture.md``):
-``config`` (experiment schema) -> ``sim`` (tasks, closed-loop kernel,
-evaluation) -> ``evolution`` (algorithms, operators, the generation loop,
-fitness) -> ``backends`` (local, Dask) -> ``view`` (plots, Foxglove) -> ``runs``
-(run folders, checkpoints, run log, replay, the champion), with ``analysis``
-(recruitment metrics), ``study`` and ``export`` above them, and ``api``,
-``plot`` and ``cli`` on top.
+The subpackages, lowest layer first (``docs/architecture.md``): ``errors`` and
+``version`` (the error class, the code version) -> ``sim`` (tasks, the
+closed-loop kernels, evaluation) -> ``config`` (the experiment schema) ->
+``evolution`` (algorithms, operators, the generation loop, fitness) ->
+``backends`` (local, Dask) -> ``view`` (plots, Foxglove) -> ``runs`` (run
+folders, checkpoints, run log, replay, the champion) -> ``analysis``, ``study``
+and ``export`` (finished runs), with ``api``, ``plot`` and ``cli`` on top.
 """
-
-import plant.jit  # noqa: F401  (first: numba cache keyed by code version, see plant/jit.py)
 
 __all__ = ["evaluate", "Metrics", "load_config", "evolve", "load_run", "recruitment", "Run",
            "Episode", "Champion", "UserError", "plot", "study"]

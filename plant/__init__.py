@@ -11,8 +11,13 @@ Public API::
     tr = simulate(p, pulses, theta0=1.2)    # pulses: (n_steps, p.n_mu) bool
 """
 
-import plant.jit  # noqa: F401  (first: points the numba cache at this code version)
-from plant.params import PlantArrays, PlantParams, PlantParamsError
-from plant.simulate import Trajectory, simulate, simulate_batch
+from plant.jit import configure_numba
+
+# first, before any kernel is decorated: numba's cache folder for this code version
+# and the LLVM options (plant/jit.py); ``import neuroevo`` alone does not get here
+configure_numba()
+
+from plant.params import PlantArrays, PlantParams, PlantParamsError  # noqa: E402
+from plant.simulate import Trajectory, simulate, simulate_batch  # noqa: E402
 
 __all__ = ["PlantArrays", "PlantParams", "PlantParamsError", "Trajectory", "simulate", "simulate_batch"]

@@ -13,10 +13,14 @@ that tried to allocate an array would fail to compile.
 
 The on-disk cache: numba keys a cached kernel on its own source file only, so
 a kernel whose callee (in another file) changed would load stale machine code.
-Importing this module therefore points numba's cache at a folder named by a
+:func:`configure_numba` therefore points numba's cache at a folder named by a
 hash of the kernel sources (``source_hash()``), unless the user set
-``NUMBA_CACHE_DIR``.  Import it before
-any ``njit(cache=True)`` decoration (each package's ``__init__`` does).
+``NUMBA_CACHE_DIR``, and sets the LLVM vectoriser options.  Importing this
+module changes nothing: ``configure_numba`` is called explicitly, once, by
+``plant/__init__.py`` before its first kernel is decorated (numba reads its
+cache folder when a ``njit(cache=True)`` function is decorated), and every
+kernel of the project lives in ``plant``, ``genomes`` or ``neuroevo`` modules
+that import ``plant`` first; the decorators below call it too.
 """
 
 import hashlib
@@ -72,9 +76,6 @@ def _configure_cache() -> None:
     numba.config.CACHE_DIR = str(here)
 
 
-_configure_cache()
-
-
 def _configure_llvm() -> None:
     """LLVM vectoriser settings for loops over a few dozen motor units.
 
@@ -100,15 +101,43 @@ def _configure_llvm() -> None:
     llvm.set_option("", "-force-vector-interleave=2")
 
 
-_configure_llvm()
+_CONFIGURED = False
 
-law = njit(cache=True, error_model="numpy", _nrt=False)
+
+def configure_numba() -> None:
+    """Point numba's cache at this code version's folder and set the LLVM options; once.
+
+    Process-wide and file-touching (it creates the cache folder and removes all but
+    the three newest older ones), so it runs where kernels are first built, never at
+    ``import neuroevo``: ``plant/__init__.py`` calls it before any decoration.  A
+    second call does nothing (LLVM refuses an option given twice).
+    """
+    global _CONFIGURED
+    if _CONFIGURED:
+        return
+    _CONFIGURED = True
+    _configure_cache()
+    _configure_llvm()
+
+
+_law = njit(cache=True, error_model="numpy", _nrt=False)
+_law_inline = njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+
+
+def law(fn):
+    """``njit(cache=True, error_model="numpy", _nrt=False)`` of ``fn`` (numba configured first)."""
+    configure_numba()
+    return _law(fn)
+
 
 #: ``law`` inlined into its callers by numba itself (``inline="always"``), for
 #: the few laws called inside a loop that must vectorise: LLVM declines to
 #: inline a function as large as ``plant.muscle.motor_unit_update``, and a
 #: call in a loop body stops the loop vectoriser.
-law_inline = njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def law_inline(fn):
+    """``law`` with ``inline="always"``."""
+    configure_numba()
+    return _law_inline(fn)
 
 
 def _renamed(fn, suffix):
@@ -141,6 +170,7 @@ def parallel_and_serial(impl):
     gets cache files of its own.  The two agree bit for bit when iterations
     are independent (the tests check it).
     """
+    configure_numba()
     par = njit(parallel=True, cache=True, error_model="numpy")(_renamed(impl, "_parallel"))
     ser = njit(parallel=False, cache=True, error_model="numpy")(_renamed(impl, "_serial"))
     return par, ser

@@ -19,7 +19,6 @@ import math
 
 import numpy as np
 
-import plant.jit  # noqa: F401  (first: points the numba cache at this code version)
 from plant.jit import law
 
 __all__ = ["exp", "expm1", "sin", "pow"]

@@ -14,7 +14,6 @@ alone declines to inline into a caller as large as ``plant_step``) and LLVM
 vectorises the caller's loop.
 """
 
-import plant.jit  # noqa: F401  (first: points the numba cache at this code version)
 
 from llvmlite import ir
 from numba import types

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import math
 
-import plant.jit  # noqa: F401  (first: points the numba cache at this code version)
 from plant.jit import law
 
 __all__ = ["sample_rows", "weighted_mean", "solve_lower", "sum_of_squares", "scale_upper",
