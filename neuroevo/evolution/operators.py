@@ -7,11 +7,14 @@ weight is -1: all objectives are costs).
 
 DEAP operators draw from the ``random`` module.  The loop owns one Python
 random state (seeded from the experiment seed and saved in every checkpoint).
-DEAP's operator modules (``deap.tools.selection``, ``crossover``, ``mutation``,
-``emo``) and this module draw through :data:`THREAD_RANDOM` instead of the
-global module: inside ``with PyRandom(...)`` it is that loop's own
-``random.Random`` in the calling thread, elsewhere the global module (so other
-users of DEAP see no change).  It used to be the global module's state swapped
+While a ``with PyRandom(...)`` block is open, DEAP's operator modules
+(``deap.tools.selection``, ``crossover``, ``mutation``, ``emo``: their
+module-level name ``random``) and this module draw through
+:data:`THREAD_RANDOM` instead of the global module: in the thread that opened
+the block it is that loop's own ``random.Random``, in any other thread the
+global module (so other users of DEAP see no change).  Importing this module
+replaces nothing: the first open block points DEAP's modules at
+:data:`THREAD_RANDOM`, the last one to close gives them back ``random``.  It used to be the global module's state swapped
 in and out, which another thread drawing from ``random`` meanwhile (a Dask
 worker's event loop does) silently shifted: runs inside Dask workers lost
 their determinism at random generations.  The draws are the same numbers in
@@ -84,8 +87,33 @@ class _ThreadRandom(threading.local):
 
 #: What DEAP's operator modules and this module draw from (see the module docstring).
 THREAD_RANDOM = _ThreadRandom()
-for _mod in (deap.tools.selection, deap.tools.crossover, deap.tools.mutation, deap.tools.emo):
-    _mod.random = THREAD_RANDOM
+
+#: The DEAP modules whose module-level ``random`` is :data:`THREAD_RANDOM` while any
+#: ``with PyRandom(...)`` block is open (in any thread), and the ``random`` module otherwise.
+DEAP_MODULES = (deap.tools.selection, deap.tools.crossover, deap.tools.mutation, deap.tools.emo)
+
+_INSTALL_LOCK = threading.Lock()
+_installed = 0          # open ``with PyRandom`` blocks, over all threads
+
+
+def _install_thread_random() -> None:
+    """Point DEAP's operator modules at :data:`THREAD_RANDOM` (the first open block does it)."""
+    global _installed
+    with _INSTALL_LOCK:
+        if _installed == 0:
+            for mod in DEAP_MODULES:
+                mod.random = THREAD_RANDOM
+        _installed += 1
+
+
+def _uninstall_thread_random() -> None:
+    """Give DEAP's operator modules back the ``random`` module (the last open block does it)."""
+    global _installed
+    with _INSTALL_LOCK:
+        _installed -= 1
+        if _installed == 0:
+            for mod in DEAP_MODULES:
+                mod.random = random
 
 
 class Individual(list):
@@ -170,9 +198,11 @@ class PyRandom:
         self._rng.setstate(self.state)
         self._outer = THREAD_RANDOM.rng
         THREAD_RANDOM.use(self._rng)
+        _install_thread_random()
         return self
 
     def __exit__(self, *exc):
+        _uninstall_thread_random()
         self.state = self._rng.getstate()
         THREAD_RANDOM.use(self._outer)
         self._rng = self._outer = None

@@ -44,3 +44,35 @@ def test_draws_of_another_thread_do_not_shift_the_run(tmp_path, capsys, monkeypa
     info = json.loads(capsys.readouterr().out)
     assert info["best_genome_sha256"] == SHA
     assert info["best_fitness"] == FITNESS
+
+
+def test_import_replaces_nothing_and_a_block_draws_the_loops_stream():
+    """Importing the operators leaves DEAP's module-level ``random`` alone; inside
+    ``with PyRandom(state)`` DEAP's mutGaussian draws exactly what a ``random.Random``
+    with that state gives, written out by hand (DEAP 1.4's loop: one ``random()`` per
+    gene, a ``gauss(mu, sigma)`` for each gene it mutates); after the block DEAP's
+    modules have ``random`` back and the global module's state never moved."""
+    import subprocess
+    import sys
+    code = ("import random, deap.tools.mutation as m, neuroevo.evolution.operators; "
+            "print(m.random is random)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "True"
+
+    import deap.tools
+    from neuroevo.evolution import operators
+    state = operators.seeded_py_state(5)
+    genes = [0.1 * i for i in range(12)]
+    ref = random.Random()
+    ref.setstate(operators.state_from_json(state))
+    want = []
+    for x in genes:
+        want.append(x + ref.gauss(0.0, 0.3) if ref.random() < 0.5 else x)
+    global_before = random.getstate()
+    with operators.PyRandom(state) as pr:
+        assert deap.tools.mutation.random is operators.THREAD_RANDOM
+        got, = deap.tools.mutGaussian(list(genes), [0.0] * 12, [0.3] * 12, 0.5)
+    assert got == want
+    assert operators.state_from_json(pr.to_json()) == ref.getstate()
+    assert all(mod.random is random for mod in operators.DEAP_MODULES)
+    assert random.getstate() == global_before
