@@ -88,14 +88,14 @@ def load_run(path: str | os.PathLike) -> "Run":
 def recruitment(episode: Episode, *, burst_gap_s: float = 0.05,
                 hold_window: Any = "task", threshold_window: Any = None) -> dict:
     """The recruitment metrics of one :class:`Episode`
-    (``neuroevo.analysis.recruitment.recruitment_metrics``: per muscle rho,
+    (``neuroevo.metrics.recruitment.recruitment_metrics``: per muscle rho,
     concordance, thresholds, pulse shares...; keys in docs/recruitment.md).
 
     Unit sizes and the muscles' maximal forces come from the episode's plant;
     ``hold_window``: ``"task"`` (the episode's task hold, ``episode.hold_window_s``),
     None (the whole episode), ``(t0_s, t1_s)`` or an (n,) bool mask;
     ``threshold_window`` likewise (None: the whole episode)."""
-    from neuroevo.analysis.recruitment import recruitment_metrics
+    from neuroevo.metrics.recruitment import recruitment_metrics
 
     if not isinstance(episode, Episode):
         raise UserError(f"episode: expected a neuroevo Episode (Run.replay()), got "
@@ -245,7 +245,7 @@ class Run:
 
     def _replay_probe(self, genome, probe) -> list[Episode]:
         from neuroevo.analysis.analyze import traced_population
-        from neuroevo.analysis.recruitment import unit_sizes
+        from neuroevo.metrics.recruitment import unit_sizes
         from neuroevo.config import FITNESS_TERMS as TERMS, resolve_encoding, resolve_plant
         from neuroevo.evolution.fitness import score_metrics
         from neuroevo.sim.evaluate import task_plant

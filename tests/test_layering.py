@@ -11,8 +11,7 @@ first; a module may import its own layer and the ones below, never above:
  1    ``genomes``               encodings, the spiking network (its kernels)
  2    ``neuroevo.errors``, ``neuroevo.version``   (the error re-exported, the code version)
  3    ``neuroevo.sim``          tasks, the closed-loop kernel, evaluate, episode traces;
-      ``neuroevo.analysis.recruitment`` (metrics of one trace, used by the plots) and
-      ``neuroevo.analysis.order_stats`` (tau_b, its null, the recruitment range)
+      ``neuroevo.metrics``      (pure metrics: recruitment of one trace, tau_b, its null)
  4    ``neuroevo.config``       the experiment schema (the task schema is sim's)
  5    ``neuroevo.evolution``    algorithms, operators, the generation loop, fitness
  6    ``neuroevo.backends``     local and Dask evaluation
@@ -23,9 +22,9 @@ first; a module may import its own layer and the ones below, never above:
       facade, its names resolved lazily), ``neuroevo.api``, ``neuroevo.plot``
 ====  ===========================================================================
 
-Besides: no import cycle among the units of the table (a package, or a module placed
-apart like ``neuroevo.analysis.recruitment``; modules of one package may import each
-other lazily), and the kernels (``plant``, ``genomes``,
+Every module sits in the layer of its package: no module is placed apart.  Besides:
+no import cycle among the units of the table (modules of one package may import each
+other), and the kernels (``plant``, ``genomes``,
 ``neuroevo.sim.closed_loop``, ``neuroevo.sim.lockstep``, ``neuroevo.sim.lanes``, ``neuroevo.sim.block_network``) import nothing of config, evolution, runs, view or the CLI.
 """
 import ast
@@ -40,7 +39,7 @@ LAYERS = [
     ("plant",),
     ("genomes",),
     ("neuroevo.errors", "neuroevo.version"),
-    ("neuroevo.sim", "neuroevo.analysis.recruitment", "neuroevo.analysis.order_stats"),
+    ("neuroevo.sim", "neuroevo.metrics"),
     ("neuroevo.config",),
     ("neuroevo.evolution",),
     ("neuroevo.backends",),

@@ -9,7 +9,7 @@ evaluates ``genes`` ``(n_genes,)`` of the experiment ``cfg`` with a trace
 - a fixed **probe** (:data:`PROBES`, e.g. ``"ramp"``): a task with fixed
   parameters, the same for every run, so that runs can be compared,
 
-measures both with :func:`neuroevo.analysis.recruitment.recruitment_metrics`
+measures both with :func:`neuroevo.metrics.recruitment.recruitment_metrics`
 and returns one JSON-ready dict (keys in ``docs/recruitment.md``, "The JSON of
 analyze").  ``analyze_run(run_dir, ...)`` does the same for a run folder's
 best genome (newest checkpoint), a given generation's best (run log) or a
@@ -18,9 +18,9 @@ genome file.
 ``permutations=K > 0`` adds Dideriksen et al.'s (2013) functional-advantage
 test: the genome re-evaluated with its motoneuron-to-unit assignment permuted
 within each muscle, once in size order
-(:func:`~neuroevo.analysis.recruitment.size_order_assignment` of the
+(:func:`~neuroevo.metrics.recruitment.size_order_assignment` of the
 thresholds measured on the probe, else on the task) and ``K`` times at random
-(:func:`~neuroevo.analysis.recruitment.random_assignment`, numpy Generator
+(:func:`~neuroevo.metrics.recruitment.random_assignment`, numpy Generator
 seeded with ``seed``); each cost and its difference from the original.
 
 How the assignment is permuted (:func:`motoneuron_gene_index`): in the direct
@@ -45,7 +45,7 @@ import numpy as np
 
 from neuroevo.errors import UserError
 from neuroevo.evolution.loop import genome_sha256
-from neuroevo.analysis.recruitment import (TYPE_NAMES, random_assignment, recruitment_metrics,
+from neuroevo.metrics.recruitment import (TYPE_NAMES, random_assignment, recruitment_metrics,
                                            size_order_assignment, unit_sizes)
 from neuroevo.runs.recruitment_log import SUMMARY_KEYS, aggregate_episodes
 from neuroevo.sim.probes import PROBE_SEED, PROBES, resolve_probe
@@ -74,7 +74,7 @@ def motoneuron_gene_index(encoding: Any, assign: Sequence[int]) -> np.ndarray:
     whose motoneuron that drove unit ``i`` drives unit ``assign[i]``.
 
     ``assign``: (n_mu,) a permutation of 0..n_mu-1 (the convention of
-    :func:`~neuroevo.analysis.recruitment.size_order_assignment`).  Only the
+    :func:`~neuroevo.metrics.recruitment.size_order_assignment`).  Only the
     per-motoneuron genes move (module docstring); encodings other than the
     direct one may provide ``encoding.motoneuron_gene_index(assign)``."""
     own = getattr(encoding, "motoneuron_gene_index", None)

@@ -7,7 +7,7 @@
   :func:`quantile_975_weighted` of such a null;
 - :func:`recruitment_range`: the highest over the lowest recruited threshold.
 
-Pure functions of arrays; :mod:`neuroevo.analysis.recruitment` uses and re-exports them.
+Pure functions of arrays; :mod:`neuroevo.metrics.recruitment` uses and re-exports them.
 """
 from __future__ import annotations
 

@@ -130,7 +130,7 @@ NULL_EXACT_MAX = 40320
 NULL_DRAWS = 20000
 NULL_SEED = 20130610
 # Kendall tau_b, its exact null and the recruitment range live in order_stats (re-exported)
-from neuroevo.analysis.order_stats import (RHO_DECIMALS, kendall_tau_b, quantile_975_weighted,
+from neuroevo.metrics.order_stats import (RHO_DECIMALS, kendall_tau_b, quantile_975_weighted,
                                            recruitment_range, tau_b_null)
 
 __all__ = ["recruitment_metrics", "size_order_assignment", "random_assignment",
@@ -169,22 +169,14 @@ def _window_mask(window: Any, time_s: np.ndarray, dt: float, n: int, name: str) 
 def _ranks2(x: np.ndarray) -> np.ndarray:
     """Twice the average ranks (1-based) of ``x`` (no NaN): int64, exact (ties give halves).
 
-    ``2 * scipy.stats.rankdata(x, method="average")`` (tested against it), in integers:
-    a tie group over sorted positions ``i..j`` (0-based) has twice-rank ``i + j + 2``.
-    Written out so that a run process need not import ``scipy.stats`` (0.6 s) for it.
+    ``2 * scipy.stats.rankdata(x, method="average")``: average ranks are whole or
+    half numbers, exact in float64, so twice them are exact integers.  scipy.stats
+    is imported here, not at the top: a run process that logs no recruitment
+    never imports it (0.6 s).
     """
-    x = np.asarray(x)
-    n = x.size
-    order = np.argsort(x, kind="stable")
-    xs = x[order]
-    first = np.empty(n, dtype=bool)
-    first[:1] = True
-    first[1:] = xs[1:] != xs[:-1]
-    starts = np.flatnonzero(first)
-    ends = np.append(starts[1:], n) - 1
-    out = np.empty(n, dtype=np.int64)
-    out[order] = (starts + ends + 2)[np.cumsum(first) - 1]
-    return out
+    from scipy.stats import rankdata
+
+    return np.rint(2.0 * rankdata(np.asarray(x), method="average")).astype(np.int64)
 
 
 def _rho_from_ranks2(rx: np.ndarray, ry: np.ndarray) -> float:
@@ -210,7 +202,14 @@ def spearman_rho(sizes: Sequence[float], thresholds: Sequence[float]) -> float:
 
     NaN thresholds (never recruited) rank above every finite one, tied among
     themselves.  Returns NaN (no warning) with n < 2 or all sizes or all
-    thresholds tied."""
+    thresholds tied.
+
+    ``scipy.stats.spearmanr(sizes, thresholds).statistic`` rounded to
+    ``RHO_DECIMALS`` (tested against it), computed from scipy's ranks
+    (:func:`_ranks2`) with integer sums: the arithmetic of the null
+    (:func:`_null_values`), so a rho and a null value of the same correlation are
+    the same float; spearmanr's own float sums could differ from the null's in the
+    last bit and move rho across the null's quantile."""
     s = np.asarray(sizes, dtype=np.float64)
     t = np.asarray(thresholds, dtype=np.float64)
     if s.shape != t.shape or s.ndim != 1:

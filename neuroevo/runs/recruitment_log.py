@@ -39,7 +39,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from neuroevo.sim.probes import PROBE_SEED, PROBES, resolve_probe
-from neuroevo.analysis.recruitment import recruitment_metrics, unit_sizes
+from neuroevo.metrics.recruitment import recruitment_metrics, unit_sizes
 from neuroevo.evolution.loop import genome_sha256
 
 __all__ = ["GenerationRecruitment", "mode_from_env", "ENV_VAR", "traced_episodes", "recruitment_of_best",

@@ -366,7 +366,7 @@ def replay_run(run_dir: str | os.PathLike, generation: int | None = None,
     run folder, no run log, unknown generation) raises ``UserError``.
     ``ReplayResult.episodes``: the replayed episodes (:class:`neuroevo.runs.episode.Episode`).
     """
-    from neuroevo.analysis.recruitment import unit_sizes
+    from neuroevo.metrics.recruitment import unit_sizes
     from neuroevo.backends import built_objects, spec_from_config
     from neuroevo.config import FITNESS_TERMS
     from neuroevo.evolution.fitness import score_metrics

@@ -16,7 +16,7 @@
   bursts starts (a first spike after at least ``burst_gap_s`` of silence),
   units ordered by type: with orderly recruitment (Henneman's size principle)
   S units start at lower forces than FR, FR lower than FF; the title gives
-  each muscle's rho and concordance (``neuroevo.analysis.recruitment``);
+  each muscle's rho and concordance (``neuroevo.metrics.recruitment``);
 - ``recruitment_rho.png`` and ``pulse_shares.png`` (from the run log's
   ``/generation/recruitment`` records, skipped if there are none): per
   generation, the best individual's rho per muscle (task and probe) against
@@ -342,7 +342,7 @@ def recruitment_title(trace: dict, burst_gap_s: float = 0.05, metrics: dict | No
     ``metrics``, a ``recruitment_metrics`` dict).  Unit size: ``c0`` at its
     largest over the episode (C0 only falls from its nominal value)."""
     if metrics is None:
-        from neuroevo.analysis.recruitment import recruitment_metrics
+        from neuroevo.metrics.recruitment import recruitment_metrics
         c0 = np.asarray(trace["c0"], dtype=float)
         size = np.nanmax(c0, axis=0) if c0.size else np.ones(c0.shape[1])
         size = np.where(np.isfinite(size) & (size > 0), size, 1.0)

@@ -13,7 +13,7 @@ import genomes
 from neuroevo.errors import UserError
 from neuroevo.analysis.analyze import (PROBES, aggregate_episodes, analyze_genome, analyze_run,
                                        motoneuron_gene_index, permute_motoneurons, resolve_probe)
-from neuroevo.analysis.recruitment import random_assignment
+from neuroevo.metrics.recruitment import random_assignment
 
 TINY = """
 name: tiny-analyze

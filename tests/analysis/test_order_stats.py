@@ -1,7 +1,7 @@
 """Order statistics of issue 20 section 6: Kendall tau_b with ties, its exact null, and
 the recruitment range.  Expected values are hand computed (in the comments), or
 ``scipy.stats.kendalltau`` enumerated over every permutation (an independent reference
-for the null), never taken from ``neuroevo.analysis.recruitment`` itself."""
+for the null), never taken from ``neuroevo.metrics.recruitment`` itself."""
 from __future__ import annotations
 
 import itertools
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from neuroevo.analysis.recruitment import (kendall_tau_b, recruitment_metrics, recruitment_range,
+from neuroevo.metrics.recruitment import (kendall_tau_b, recruitment_metrics, recruitment_range,
                                            tau_b_null)
 
 DT = 0.01

@@ -2,7 +2,7 @@
 
 Expected values come from hand computation (in the comments), from
 ``scipy.stats`` on the same data, or from a published table, never from
-``neuroevo.analysis.recruitment`` itself.
+``neuroevo.metrics.recruitment`` itself.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from scipy import stats
 
-from neuroevo.analysis.recruitment import (
+from neuroevo.metrics.recruitment import (
     random_assignment, recruitment_metrics, rho_null, size_order_assignment, unit_sizes,
 )
 
@@ -510,18 +510,48 @@ def test_bad_arguments_raise_value_error():
 
 @settings(max_examples=200, deadline=None)
 @given(st.lists(st.sampled_from([-1.5, 0.0, 0.25, 2.0, 7.0, math.inf]), min_size=1, max_size=12))
-def test_ranks2_is_twice_scipy_average_ranks(values):
-    """The written-out twice-average-ranks equal 2 x scipy.stats.rankdata (ties, inf)."""
-    from neuroevo.analysis.recruitment import _ranks2
+def test_ranks2_equals_the_written_out_ranks_of_before(values):
+    """scipy's ranks (issue 23) give the twice-average-ranks of the hand-written
+    version they replaced, copied here as it stood (ties, inf): the same int64s."""
+    from neuroevo.metrics.recruitment import _ranks2
     x = np.asarray(values)
+    n = x.size
+    order = np.argsort(x, kind="stable")
+    xs = x[order]
+    first = np.empty(n, dtype=bool)
+    first[:1] = True
+    first[1:] = xs[1:] != xs[:-1]
+    starts = np.flatnonzero(first)
+    ends = np.append(starts[1:], n) - 1
+    old = np.empty(n, dtype=np.int64)
+    old[order] = (starts + ends + 2)[np.cumsum(first) - 1]
     got = _ranks2(x)
     assert got.dtype == np.int64
-    np.testing.assert_array_equal(got, np.rint(2.0 * stats.rankdata(x, method="average")).astype(np.int64))
+    np.testing.assert_array_equal(got, old)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.sampled_from([-1.5, 0.0, 0.25, 2.0, 7.0, math.nan]), min_size=2, max_size=12),
+       st.integers(0, 2**32 - 1))
+def test_spearman_rho_is_scipys_spearmanr_rounded(thresholds, seed):
+    """spearman_rho = round(scipy.stats.spearmanr(...).statistic, 12), NaN thresholds
+    ranked above every finite one; NaN where scipy's is undefined (all tied)."""
+    from neuroevo.metrics.recruitment import spearman_rho
+    t = np.asarray(thresholds)
+    sizes = np.random.default_rng(seed).choice([1.0, 2.0, 3.5, 10.0], size=t.size)
+    got = spearman_rho(sizes, t)
+    tt = np.where(np.isnan(t), np.inf, t)
+    if np.all(sizes == sizes[0]) or np.all(tt == tt[0]):
+        assert math.isnan(got)
+        return
+    ref = stats.spearmanr(sizes, tt).statistic
+    assert got == pytest.approx(ref, abs=2e-12)
+    assert got == round(got, 12)
 
 
 def test_ranks2_by_hand():
     """[3, 1, 3, 2] -> ranks 3.5, 1, 3.5, 2 -> twice: 7, 2, 7, 4 (a hand computation)."""
-    from neuroevo.analysis.recruitment import _ranks2
+    from neuroevo.metrics.recruitment import _ranks2
     np.testing.assert_array_equal(_ranks2(np.array([3.0, 1.0, 3.0, 2.0])), [7, 2, 7, 4])
 
 
