@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: all install install-latest test test-slow test-latest demo bench clean
+.PHONY: all install install-latest test test-slow test-latest demo bench docs clean
 
 all: test
 
@@ -32,8 +32,19 @@ test-latest: install-latest
 test: $(STAMP)
 	$(PY) -m pytest -q
 
-test-slow: $(STAMP)
+# the docs extra (Sphinx, pinned in constraints.txt) for the API reference
+DOCS_STAMP := $(VENV)/.docs-installed
+$(DOCS_STAMP): $(STAMP)
+	$(PY) -m pip install --quiet -c constraints.txt -e '.[docs]'
+	touch $(DOCS_STAMP)
+
+# the slow tier builds the API reference too (tests/test_docs.py)
+test-slow: $(STAMP) $(DOCS_STAMP)
 	$(PY) -m pytest -q -m slow
+
+# the API reference, generated from the docstrings: build/docs/html/index.html
+docs: $(DOCS_STAMP)
+	$(PY) -m sphinx -q -b html docs/api build/docs/html
 
 demo: $(STAMP)
 	$(VENV)/bin/neuroevo demo
