@@ -7,10 +7,14 @@
   registries (``genomes.ENCODINGS``, ``neuroevo.sim.tasks.TASKS``,
   ``neuroevo.evolution.algorithms.ALGORITHMS``), so that a new entry is tested
   without editing a test.
+- helpers that several test modules used to copy (session-scoped, so hypothesis
+  tests may take them): ``assert_same_metrics`` (two ``Metrics`` equal bit for bit),
+  and ``run_kernel`` (one closed-loop kernel on a task's episodes).
 """
 import copy
 import pathlib
 
+import numpy as np
 import pytest
 import yaml
 
@@ -65,3 +69,36 @@ def task_name(request) -> str:
 def algorithm_name(request) -> str:
     """Every name of ``neuroevo.evolution.algorithms.ALGORITHMS``."""
     return request.param
+
+
+def same_metrics(a, b) -> None:
+    """Bit-for-bit equality of two metrics objects (``Metrics``: names, shapes, dtypes, bytes)."""
+    da, db = a.as_dict(), b.as_dict()
+    assert list(da) == list(db)
+    for k in da:
+        x, y = np.asarray(da[k]), np.asarray(db[k])
+        assert x.shape == y.shape and x.dtype == y.dtype, k
+        assert x.tobytes() == y.tobytes(), f"metric {k} differs"
+
+
+def kernel_run(net, params, ep, kernel: str = "pair", **kw):
+    """One closed-loop kernel (``neuroevo.sim.evaluate.KERNELS``: ``"pair"`` or
+    ``"lockstep"``) on ``net`` (NetworkArrays), the plant ``params`` and a task's episodes
+    ``ep``: ``(scalars, spikes_per_mu, diverged, trace)``; ``kw``: ``record=``, ``noise=``,
+    ``parallel=``."""
+    from neuroevo.sim.evaluate import kernel_function
+    pa = params.kernel_arrays()
+    return kernel_function(kernel)(net, pa.pj, pa.pmu, pa.pm, ep.theta0, ep.omega0, ep.target,
+                                   ep.ext_torque, ep.settle_steps, **kw)
+
+
+@pytest.fixture(scope="session")
+def assert_same_metrics():
+    """``check(a, b)``: :func:`same_metrics`."""
+    return same_metrics
+
+
+@pytest.fixture(scope="session")
+def run_kernel():
+    """``run(net, params, ep, kernel="pair", **kw)``: :func:`kernel_run`."""
+    return kernel_run

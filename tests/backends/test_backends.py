@@ -108,16 +108,6 @@ def random_genes(n_pop: int, n_genes: int = 6, seed: int = 0) -> np.ndarray:
     return np.random.default_rng(seed).uniform(-1.0, 1.0, (n_pop, n_genes))
 
 
-def assert_metrics_equal(a, b) -> None:
-    """Bit-for-bit equality of two metrics objects (names, shapes, bytes)."""
-    da, db = a.as_dict(), b.as_dict()
-    assert list(da) == list(db)
-    for k in da:
-        x, y = np.asarray(da[k]), np.asarray(db[k])
-        assert x.shape == y.shape and x.dtype == y.dtype, k
-        assert x.tobytes() == y.tobytes(), f"metric {k} differs"
-
-
 # ----------------------------------------------------------------------------- batches
 @given(n_pop=st.integers(1, 500), k=st.integers(1, 40))
 @settings(max_examples=60, deadline=None)
@@ -213,7 +203,7 @@ def test_standin_depends_on_global_index():
     assert m.error[0].tobytes() != m.error[2].tobytes()
 
 
-def test_local_backend_split_equals_whole():
+def test_local_backend_split_equals_whole(assert_same_metrics):
     spec = standin_spec(episodes=3)
     g = random_genes(9)
     with LocalBackend(spec, threads=2, evaluator=standin_evaluator) as be:
@@ -221,7 +211,7 @@ def test_local_backend_split_equals_whole():
         whole = be.evaluate(g, 5)
     parts = [standin_evaluator(spec, g[i:j], 5, i, 1) for i, j in batch_ranges(9, batch_size=4)]
     joined = StandinMetrics(**concat_metrics([p.as_dict() for p in parts]))
-    assert_metrics_equal(whole, joined)
+    assert_same_metrics(whole, joined)
     assert whole.error.shape == (9, 3)
 
 
@@ -270,7 +260,7 @@ def test_make_backend_from_config_section():
     assert isinstance(be, LocalBackend) and be.threads == 2
 
 
-def test_real_evaluate_batches_with_offsets_equal_one_call():
+def test_real_evaluate_batches_with_offsets_equal_one_call(assert_same_metrics):
     """The contract DaskBackend rests on, with the real kernel: rows i:j evaluated
     with index_offset=i, concatenated, equal one call bit for bit."""
     from neuroevo.backends import built_objects, default_evaluator
@@ -282,7 +272,7 @@ def test_real_evaluate_batches_with_offsets_equal_one_call():
     g = encoding.random_genomes(np.random.default_rng(4), 7)
     whole = LocalBackend(spec, threads=2).evaluate(g, 1)
     parts = [default_evaluator(spec, g[i:j], 1, i, 1).as_dict() for i, j in batch_ranges(7, batch_size=3)]
-    assert_metrics_equal(whole, metrics_from_dict(Metrics, concat_metrics(parts)))
+    assert_same_metrics(whole, metrics_from_dict(Metrics, concat_metrics(parts)))
     assert isinstance(whole, Metrics) and whole.error_rms.shape == (7, 2)
 
 

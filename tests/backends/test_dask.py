@@ -15,15 +15,14 @@ import signal
 import threading
 import time
 
+import distributed  # a hard dependency (dask[distributed]): missing, the test must fail, not skip
 import numpy as np
 import pytest
-
-distributed = pytest.importorskip("distributed")
 
 from neuroevo.backends import EvalSpec, LocalBackend, built_objects, default_evaluator, make_backend  # noqa: E402
 from neuroevo.backends.dask_cluster import DaskBackend  # noqa: E402
 from neuroevo.errors import UserError  # noqa: E402
-from test_backends import assert_metrics_equal, standin_evaluator, standin_spec  # noqa: E402
+from test_backends import standin_evaluator, standin_spec  # noqa: E402
 
 #: Folder (set by the cluster fixture, inherited by the worker processes) where
 #: ``killing_evaluator`` leaves one marker per generation it has killed a worker in.
@@ -115,7 +114,7 @@ def cluster2(tmp_path_factory):
         assert _wait_dead(pids), "worker processes left running"
 
 
-def test_dask_equals_local_any_batch_split(cluster2):
+def test_dask_equals_local_any_batch_split(cluster2, assert_same_metrics):
     g = _genes(8, seed=0)
     local = _local(g, 3)
     assert not local.diverged.all()
@@ -126,20 +125,20 @@ def test_dask_equals_local_any_batch_split(cluster2):
                 assert be.batches(8) == [(0, 2), (2, 4), (4, 6), (6, 8)]  # 2 per worker
             got = be.evaluate(g, 3)
             assert type(got) is type(local)
-            assert_metrics_equal(got, local)
+            assert_same_metrics(got, local)
     # a second generation on a warm backend, and batches of unequal size
     with DaskBackend(SPEC, scheduler=cluster2.scheduler_address, batch_size=5) as be:
-        assert_metrics_equal(be.evaluate(g, 4), _local(g, 4))
+        assert_same_metrics(be.evaluate(g, 4), _local(g, 4))
 
 
-def test_dask_owned_cluster_one_worker_and_close():
+def test_dask_owned_cluster_one_worker_and_close(assert_same_metrics):
     g = _genes(5, seed=1)
     local = _local(g, 0)
     be = make_backend({"name": "dask", "workers": 1, "threads_per_worker": 1, "batch_size": None}, SPEC)
     try:
         assert isinstance(be, DaskBackend) and len(be.worker_addresses()) == 1
         pids = list(_worker_pids(be.client).values())
-        assert_metrics_equal(be.evaluate(g, 0), local)
+        assert_same_metrics(be.evaluate(g, 0), local)
     finally:
         be.close()
     be.close()  # idempotent
@@ -148,7 +147,7 @@ def test_dask_owned_cluster_one_worker_and_close():
         be.evaluate(g, 0)
 
 
-def test_worker_lost_mid_generation_same_result(cluster2):
+def test_worker_lost_mid_generation_same_result(cluster2, assert_same_metrics):
     """The first real batch kills its own worker process (os._exit) while the others run."""
     g = _genes(8, seed=2)
     marker = os.path.join(os.environ[KILL_DIR_ENV], "kill-g2")
@@ -160,10 +159,10 @@ def test_worker_lost_mid_generation_same_result(cluster2):
         with open(marker) as fh:
             assert int(fh.read()) in before.values()
         be.client.wait_for_workers(2, timeout=30)  # the nanny restarts it
-    assert_metrics_equal(got, _local(g, 2))
+    assert_same_metrics(got, _local(g, 2))
 
 
-def test_worker_sigkilled_from_outside_mid_generation(cluster2):
+def test_worker_sigkilled_from_outside_mid_generation(cluster2, assert_same_metrics):
     """SIGKILL one worker process while it runs a batch (0.3 s each); same generation."""
     g = _genes(8, seed=3)
     ref = _local(g, 1)
@@ -187,7 +186,7 @@ def test_worker_sigkilled_from_outside_mid_generation(cluster2):
         os.kill(pids[victim], signal.SIGKILL)
         t.join(timeout=120)
         assert not t.is_alive()
-        assert_metrics_equal(done["m"], ref)
+        assert_same_metrics(done["m"], ref)
         be.client.wait_for_workers(2, timeout=30)
         assert set(_worker_pids(be.client).values()) != set(pids.values())
 

@@ -7,14 +7,13 @@ import signal
 import threading
 import time
 
+import distributed  # a hard dependency (dask[distributed]): missing, the test must fail, not skip
 import numpy as np
 import pytest
 
-distributed = pytest.importorskip("distributed")
-
 from neuroevo.errors import UserError  # noqa: E402
 from neuroevo.backends.dask_cluster import DaskBackend  # noqa: E402
-from test_backends import assert_metrics_equal, standin_evaluator, standin_spec  # noqa: E402
+from test_backends import standin_evaluator, standin_spec  # noqa: E402
 
 NANNY_FAILED = "Nanny failed to start."
 
@@ -37,7 +36,7 @@ class _FlakyCluster:
         return self.real(*a, **k)
 
 
-def test_one_lost_start_is_retried(monkeypatch):
+def test_one_lost_start_is_retried(monkeypatch, assert_same_metrics):
     flaky = _FlakyCluster(fails=1)
     monkeypatch.setattr(distributed, "LocalCluster", flaky)
     spec = standin_spec()
@@ -45,7 +44,7 @@ def test_one_lost_start_is_retried(monkeypatch):
     with DaskBackend(spec, workers=1, evaluator=standin_evaluator) as be:
         assert flaky.calls == 2 and len(be.worker_addresses()) == 1
         got = be.evaluate(genes, 3)
-    assert_metrics_equal(got, standin_evaluator(spec, genes, 3, 0, 1))
+    assert_same_metrics(got, standin_evaluator(spec, genes, 3, 0, 1))
 
 
 def test_two_lost_starts_are_one_line(monkeypatch):
@@ -92,7 +91,7 @@ def _spawned_children(parent: int) -> list[int]:
 
 
 @pytest.mark.skipif(not os.path.isdir("/proc"), reason="needs /proc to find the worker processes")
-def test_a_worker_killed_during_start_up():
+def test_a_worker_killed_during_start_up(assert_same_metrics):
     """The real thing: SIGKILL the first worker process the LocalCluster spawns, while it
     starts.  The backend comes up anyway (retried, or the nanny restarted it) and
     evaluates; it never raises a traceback of its own."""
@@ -119,4 +118,4 @@ def test_a_worker_killed_during_start_up():
         stop.set()
         t.join(5)
     assert killed, "no worker process was seen starting: the test tested nothing"
-    assert_metrics_equal(got, standin_evaluator(spec, genes, 0, 0, 1))
+    assert_same_metrics(got, standin_evaluator(spec, genes, 0, 0, 1))

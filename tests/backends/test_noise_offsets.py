@@ -11,7 +11,6 @@ import pytest
 
 from neuroevo.backends import (EvalSpec, LocalBackend, batch_ranges, built_objects, concat_metrics,
                                default_evaluator, metrics_from_dict)
-from test_backends import assert_metrics_equal
 
 SPEC = EvalSpec(encoding="direct", encoding_params={"n_cmd": 2, "n_inter": 4},
                 task={"name": "hold", "episodes": 2, "duration_s": 0.4, "settle_s": 0.1,
@@ -46,12 +45,12 @@ def test_noise_is_on_and_matters(whole):
 
 
 @pytest.mark.parametrize("batch_size", [1, 3, 4])
-def test_local_batches_with_offsets_equal_one_call(whole, batch_size):
+def test_local_batches_with_offsets_equal_one_call(whole, batch_size, assert_same_metrics):
     from neuroevo.sim.evaluate import Metrics
     g = _genes()
     ranges = batch_ranges(N_POP, batch_size=batch_size)
     parts = [default_evaluator(SPEC, g[i:j], GEN, i, 1).as_dict() for i, j in ranges]
-    assert_metrics_equal(whole, metrics_from_dict(Metrics, concat_metrics(parts)))
+    assert_same_metrics(whole, metrics_from_dict(Metrics, concat_metrics(parts)))
     # negative control: the same batches all at offset 0 give other noise, other metrics
     bad = [offset_zero_evaluator(SPEC, g[i:j], GEN, i, 1).as_dict() for i, j in ranges]
     assert _differs(whole, metrics_from_dict(Metrics, concat_metrics(bad)))
@@ -59,7 +58,7 @@ def test_local_batches_with_offsets_equal_one_call(whole, batch_size):
 
 @pytest.fixture(scope="module")
 def cluster():
-    distributed = pytest.importorskip("distributed")
+    import distributed  # a hard dependency: missing, the test fails
     c = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                  dashboard_address=":0", silence_logs=logging.ERROR)
     try:
@@ -69,12 +68,12 @@ def cluster():
 
 
 @pytest.mark.parametrize("batch_size", [None, 1, 3])
-def test_dask_with_noise_equals_local(cluster, whole, batch_size):
+def test_dask_with_noise_equals_local(cluster, whole, batch_size, assert_same_metrics):
     from neuroevo.backends.dask_cluster import DaskBackend
     with DaskBackend(SPEC, scheduler=cluster.scheduler_address, batch_size=batch_size,
                      batches_per_worker=2) as be:
         assert len(be.batches(N_POP)) > 1
-        assert_metrics_equal(be.evaluate(_genes(), GEN), whole)
+        assert_same_metrics(be.evaluate(_genes(), GEN), whole)
 
 
 def test_dask_negative_control_offset_zero_differs(cluster, whole):

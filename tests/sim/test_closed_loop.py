@@ -33,19 +33,13 @@ def wired(params, drive, n_pop=1, scale=150.0, extra=None):
                                 n_cmd=N_CMD, n_inter=0, n_mu=n_mu, tau_e=5e-3, tau_i=10e-3, t_ref=2e-3)
 
 
-def run(net, params, ep, **kw):
-    pa = params.kernel_arrays()
-    return run_closed_loop(net, pa.pj, pa.pmu, pa.pm, ep.theta0, ep.omega0, ep.target,
-                           ep.ext_torque, ep.settle_steps, **kw)
-
-
-def test_muscle_1_flexes_muscle_2_extends():
+def test_muscle_1_flexes_muscle_2_extends(run_kernel):
     # gravity off, so that only the muscles move the limb: muscle 1 pulls toward 0, muscle 2 toward pi
     p = PlantParams.from_dict({**PlantParams().to_dict(), "g_m_per_s2": 0.0})
     ep = HoldTask(episodes=1, duration_s=1.5, settle_s=0.1, theta0_deg=90.0,
                   theta0_jitter_deg=0.0).make_episodes(0, 0, p.dt_s)
     net = wired(p, [0, 1, None], n_pop=3)
-    _, spk, div, tr = run(net, p, ep, record=True)
+    _, spk, div, tr = run_kernel(net, p, ep, record=True)
     assert not div.any()
     th = tr[:, :, trace_columns(p.n_mu, net.n_in)["theta"]][:, :, 0]
     th0 = math.pi / 2
@@ -58,22 +52,22 @@ def test_muscle_1_flexes_muscle_2_extends():
     assert spk[1, 0][mus == 1].min() > 50 and spk[1, 0][mus == 0].max() == 0
 
 
-def test_muscle_1_flexes_against_gravity():
+def test_muscle_1_flexes_against_gravity(run_kernel):
     p = PlantParams()
     ep = HoldTask(episodes=1, duration_s=1.5, theta0_deg=90.0, theta0_jitter_deg=0.0).make_episodes(0, 0, p.dt_s)
-    _, _, div, tr = run(wired(p, [0]), p, ep, record=True)
+    _, _, div, tr = run_kernel(wired(p, [0]), p, ep, record=True)
     th = tr[0, :, 0]
     assert not div.any()
     assert th[-1] < math.pi / 2 - 0.5
 
 
-def test_metrics_agree_with_trace():
+def test_metrics_agree_with_trace(run_kernel):
     p = PlantParams()
     ep = HoldTask(episodes=2, duration_s=1.0, settle_s=0.3, target_deg=60.0, theta0_deg=100.0,
                   theta0_jitter_deg=10.0).make_episodes(3, 0, p.dt_s)
     net = wired(p, [0, 1], n_pop=2, scale=60.0)
-    sc, spk, div, tr = run(net, p, ep, record=True)
-    sc0, spk0, div0, none = run(net, p, ep, record=False)
+    sc, spk, div, tr = run_kernel(net, p, ep, record=True)
+    sc0, spk0, div0, none = run_kernel(net, p, ep, record=False)
     assert none is None
     for k in METRIC_NAMES:
         assert np.array_equal(sc[k], sc0[k]), k
@@ -96,7 +90,7 @@ def test_metrics_agree_with_trace():
     assert sc["effort"][0, 0] > 0.1
 
 
-def test_huge_weights_diverge_to_a_finite_worst_score():
+def test_huge_weights_diverge_to_a_finite_worst_score(run_kernel):
     p = PlantParams()
     ep = HoldTask(episodes=2, duration_s=1.0, settle_s=0.2).make_episodes(0, 0, p.dt_s)
 
@@ -104,7 +98,7 @@ def test_huge_weights_diverge_to_a_finite_worst_score():
         w[:, :N_SENS + N_CMD, :] = 1e308  # every input spike adds 1e308 mV: overflows to inf
 
     net = wired(p, [0, None], n_pop=2, extra=recurrent_blowup)
-    sc, spk, div, _ = run(net, p, ep)
+    sc, spk, div, _ = run_kernel(net, p, ep)
     assert div.all()
     for k in METRIC_NAMES:
         assert np.all(np.isfinite(sc[k])), k
@@ -112,11 +106,11 @@ def test_huge_weights_diverge_to_a_finite_worst_score():
     assert np.all(sc["effort"] == 1.0) and np.all(sc["pain"] == 1.0)
     # a sane network beside it is unaffected
     both = wired(p, [0, None], n_pop=2)
-    sc2, _, div2, _ = run(both, p, ep)
+    sc2, _, div2, _ = run_kernel(both, p, ep)
     assert not div2.any() and np.all(sc2["error_rms"] < math.pi)
 
 
-def test_withdrawal_reflex_shortens_contact():
+def test_withdrawal_reflex_shortens_contact(run_kernel):
     p = PlantParams()
     task = WithdrawTask(obstacle_deg=110.0, theta0_deg=80.0, theta0_jitter_deg=2.0, beyond_deg=30.0,
                         episodes=1, duration_s=2.0, settle_s=0.5)
@@ -128,7 +122,7 @@ def test_withdrawal_reflex_shortens_contact():
         w[1, S_CUT, mus == 1] = -300.0
 
     net = wired(pw, [1, 1], n_pop=2, scale=60.0, extra=reflex)
-    sc, _, div, _ = run(net, pw, ep)
+    sc, _, div, _ = run_kernel(net, pw, ep)
     assert not div.any()
     no_reflex, with_reflex = sc["contact"][0, 0], sc["contact"][1, 0]
     assert no_reflex > 1.0          # pressed into the obstacle most of the episode
@@ -137,14 +131,14 @@ def test_withdrawal_reflex_shortens_contact():
     assert sc["withdrawal"][0, 0] <= 0.0   # pressed in: on the obstacle's side
 
 
-def test_shape_mismatch_is_refused():
+def test_shape_mismatch_is_refused(run_kernel):
     p = PlantParams()
     ep = HoldTask(episodes=1, duration_s=0.2, settle_s=0.0).make_episodes(0, 0, p.dt_s)
     net = build_network_arrays(np.zeros((1, N_SENS + N_CMD, 4)), np.ones((1, N_SENS + N_CMD, 4), np.int32),
                                0.0, 0.02, 20.0, n_sens=N_SENS, n_cmd=N_CMD, n_inter=0, n_mu=4,
                                tau_e=5e-3, tau_i=10e-3, t_ref=2e-3)
     with pytest.raises(ValueError, match="motor units"):
-        run(net, p, ep)
+        run_kernel(net, p, ep)
 
 
 def test_plant_blowup_is_flagged_and_stops_cleanly():
@@ -160,7 +154,7 @@ def test_plant_blowup_is_flagged_and_stops_cleanly():
     assert np.all(tr[1, 11:] == 0.0) and np.all(np.isfinite(tr))  # integration stopped at the bad step
 
 
-def test_serial_and_parallel_builds_agree_bitwise():
+def test_serial_and_parallel_builds_agree_bitwise(run_kernel):
     # guards the numba parallel traps (dropped writes through NamedTuple fields in prange)
     import genomes
 
@@ -169,8 +163,8 @@ def test_serial_and_parallel_builds_agree_bitwise():
     p = PlantParams()
     ep = HoldTask(episodes=2, duration_s=0.5, settle_s=0.1).make_episodes(4, 0, p.dt_s)
     noise = 0.2 * np.random.default_rng(1).standard_normal((6, ep.n_steps, net.n_in))
-    a = run(net, p, ep, noise=noise, record=True, parallel=True)
-    b = run(net, p, ep, noise=noise, record=True, parallel=False)
+    a = run_kernel(net, p, ep, noise=noise, record=True, parallel=True)
+    b = run_kernel(net, p, ep, noise=noise, record=True, parallel=False)
     for k in METRIC_NAMES:
         assert np.array_equal(a[0][k], b[0][k]), k
     assert np.array_equal(a[1], b[1]) and np.array_equal(a[2], b[2]) and np.array_equal(a[3], b[3])

@@ -22,11 +22,6 @@ def genes(n, seed=0, enc=ENC):
     return enc.random_genomes(np.random.default_rng(seed), n)
 
 
-def assert_same(a: Metrics, b: Metrics):
-    for f in METRIC_FIELDS:
-        assert np.array_equal(getattr(a, f), getattr(b, f)), f
-
-
 def test_shapes_and_api():
     m = neuroevo.evaluate(genes(3), ENC, TASK, PLANT, 1, 0)
     assert isinstance(m, neuroevo.Metrics)
@@ -51,13 +46,13 @@ def test_batched_equals_one_at_a_time():
 
 
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 numba threads")
-def test_one_thread_equals_two_threads():
+def test_one_thread_equals_two_threads(assert_same_metrics):
     g = genes(5, seed=2)
     before = numba.get_num_threads()
     m1 = neuroevo.evaluate(g, ENC, TASK, PLANT, 3, 0, threads=1)
     assert numba.get_num_threads() == before
     m2 = neuroevo.evaluate(g, ENC, TASK, PLANT, 3, 0, threads=2)
-    assert_same(m1, m2)
+    assert_same_metrics(m1, m2)
 
 
 def test_index_offset_split_equals_unsplit_with_noise():
@@ -75,13 +70,13 @@ def test_index_offset_split_equals_unsplit_with_noise():
     assert not np.array_equal(quiet.spikes_per_mu, whole.spikes_per_mu)
 
 
-def test_same_seed_same_result_different_seed_different():
+def test_same_seed_same_result_different_seed_different(assert_same_metrics):
     task = TrackTask(episodes=2, duration_s=1.0, settle_s=0.2)
     g = genes(2, seed=4)
     a = neuroevo.evaluate(g, ENC, task, PLANT, 11, 0)
     b = neuroevo.evaluate(g, ENC, task, PLANT, 11, 0)
     c = neuroevo.evaluate(g, ENC, task, PLANT, 12, 0)
-    assert_same(a, b)
+    assert_same_metrics(a, b)
     assert not np.array_equal(a.error_rms, c.error_rms)
 
 
@@ -101,13 +96,13 @@ def test_diverging_genome_gets_flagged_finite_worst_score():
     assert not ok.diverged.any()
 
 
-def test_trace_metrics_equal_untraced_and_trace_contents():
+def test_trace_metrics_equal_untraced_and_trace_contents(assert_same_metrics):
     g = genes(4, seed=6)
     plain = neuroevo.evaluate(g, ENC, TASK, PLANT, 2, 0)
     traced = neuroevo.evaluate(g, ENC, TASK, PLANT, 2, 0, trace_individuals=[3, 1], index_offset=10)
     plain10 = neuroevo.evaluate(g, ENC, TASK, PLANT, 2, 0, index_offset=10)
-    assert_same(plain, traced)
-    assert_same(plain, plain10)   # no noise: the offset changes nothing
+    assert_same_metrics(plain, traced)
+    assert_same_metrics(plain, plain10)   # no noise: the offset changes nothing
     assert sorted(traced.trace) == [1, 3]
     tr = traced.trace[3]
     n_steps = 100
@@ -155,14 +150,14 @@ def test_import_neuroevo_is_light():
     assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr
 
 
-def test_every_task_deterministic_across_threads_and_splits(task_name):
+def test_every_task_deterministic_across_threads_and_splits(task_name, assert_same_metrics):
     from neuroevo.sim.tasks import make_task
 
     task = make_task({"name": task_name, "episodes": 2, "duration_s": 1.0, "settle_s": 0.2})
     g = genes(3, seed=9)
     whole = neuroevo.evaluate(g, ENC, task, PLANT, 4, 3, threads=min(2, numba.config.NUMBA_NUM_THREADS))
     one = neuroevo.evaluate(g, ENC, task, PLANT, 4, 3, threads=1)
-    assert_same(whole, one)
+    assert_same_metrics(whole, one)
     a = neuroevo.evaluate(g[:1], ENC, task, PLANT, 4, 3, index_offset=0)
     b = neuroevo.evaluate(g[1:], ENC, task, PLANT, 4, 3, index_offset=1)
     for f in METRIC_FIELDS:
@@ -170,15 +165,15 @@ def test_every_task_deterministic_across_threads_and_splits(task_name):
     assert not whole.diverged.any()
 
 
-def test_task_encoder_noise_is_the_default_noise():
+def test_task_encoder_noise_is_the_default_noise(assert_same_metrics):
     g = genes(3, seed=6)
     noisy_task = HoldTask(episodes=2, duration_s=1.0, settle_s=0.2, encoder_noise_sigma=0.3)
     from_task = neuroevo.evaluate(g, ENC, noisy_task, PLANT, 9, 1)
     explicit = neuroevo.evaluate(g, ENC, TASK, PLANT, 9, 1, noise_sigma=0.3)
-    assert_same(from_task, explicit)
+    assert_same_metrics(from_task, explicit)
     assert not np.array_equal(from_task.spikes_per_mu, neuroevo.evaluate(g, ENC, TASK, PLANT, 9, 1).spikes_per_mu)
     # an explicit argument wins over the task's value
-    assert_same(neuroevo.evaluate(g, ENC, noisy_task, PLANT, 9, 1, noise_sigma=0.0),
+    assert_same_metrics(neuroevo.evaluate(g, ENC, noisy_task, PLANT, 9, 1, noise_sigma=0.0),
                 neuroevo.evaluate(g, ENC, TASK, PLANT, 9, 1))
 
 

@@ -21,13 +21,6 @@ from test_closed_loop import wired
 KERNELS = ("pair", "lockstep")      # the per-pair reference and the default lockstep kernel
 
 
-def run(net, params, ep, kernel, **kw):
-    from neuroevo.sim.evaluate import kernel_function
-    pa = params.kernel_arrays()
-    return kernel_function(kernel)(net, pa.pj, pa.pmu, pa.pm, ep.theta0, ep.omega0, ep.target,
-                                   ep.ext_torque, ep.settle_steps, **kw)
-
-
 def _overshoot(theta, target, theta0):
     """Largest excursion past the target in each segment's approach direction (>= 0)."""
     n = len(target)
@@ -101,10 +94,10 @@ def _cases():
 
 
 @pytest.fixture(scope="module", params=KERNELS)
-def recomputed(request):
+def recomputed(request, run_kernel):
     rows = []
     for label, p, ep, net in _cases():
-        sc, _spk, div, tr = run(net, p, ep, request.param, record=True)
+        sc, _spk, div, tr = run_kernel(net, p, ep, request.param, record=True)
         assert not div.any(), label
         cols = trace_columns(p.n_mu, net.n_in)
         n_ep = ep.n_episodes

@@ -101,7 +101,6 @@ def test_run_resume_and_replay_with_noise(capsys, tmp_path, alg):
 
 
 def test_resume_on_dask_with_noise_gives_the_same_bits(capsys, tmp_path):
-    pytest.importorskip("distributed")
     exp = tmp_path / "tiny.yaml"
     exp.write_text(TINY.format(alg="ga"))
     assert main(["run", str(exp), "--out", str(tmp_path / "a"), "--no-progress"]) == 0

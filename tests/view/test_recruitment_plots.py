@@ -4,7 +4,8 @@ pulse shares over generations."""
 import numpy as np
 
 from neuroevo.sim.episode_trace import episode_trace
-from neuroevo.view.plots import (make_plots, plot_pulse_shares, plot_recruitment,
+from neuroevo.view.plots import (draw_pulse_shares, draw_recruitment, draw_recruitment_rho,
+                                 make_plots, plot_pulse_shares, plot_recruitment,
                                  plot_recruitment_rho, recruitment_title)
 
 C0 = np.array(([0.77] * 5 + [3.06] * 2 + [6.11]) * 2)
@@ -41,26 +42,42 @@ def test_recruitment_plot_written(tmp_path):
     assert p.stat().st_size > 1000
 
 
-def _records(n=5, with_rec=True):
-    out = []
-    for g in range(n):
-        m = {"rho": 0.1 * g, "rho_null_975": 0.73, "concordance": 0.5,
-             "pulse_share": {"S": 0.5, "FR": 0.3, "FF": 0.2}}
-        rec = {"task": None, "probe": {"name": "ramp", "muscle1": m, "muscle2": m}}
-        r = {"generation": g, "stats": {"terms": {"error": {"min": 0, "mean": 1, "max": 2}}},
-             "best": {"fitness": 1.0 / (g + 1)}}
-        if with_rec:
-            r["recruitment"] = rec
-        out.append(r)
-    return out
+def test_recruitment_plot_draws_each_units_onset_force():
+    """Force rises 0.01 N a step and the plot takes the force of the step before a
+    burst's first spike, so a unit with onset step k is drawn at 0.01 (k - 1) N (hand
+    numbers from ``_ordered_trace``): S 0.49 N, FR 1.49 N, FF 2.49 N in muscle 1, the
+    reverse in muscle 2; the probability panels have one line per unit."""
+    from matplotlib.collections import PathCollection
+    tr = _ordered_trace()
+    top, m1, m2 = draw_recruitment(tr)
+    got = sorted(round(float(y), 9) for c in top.collections if isinstance(c, PathCollection)
+                 for y in np.asarray(c.get_offsets())[:, 1])
+    assert got == sorted([0.49] * 5 + [1.49] * 2 + [2.49] + [2.49] * 5 + [1.49] * 2 + [0.49])
+    assert len(m1.get_lines()) == 8 and len(m2.get_lines()) == 8
 
 
-def test_run_log_plots(tmp_path):
-    assert plot_recruitment_rho(_records(with_rec=False), tmp_path / "a.png") is None
-    assert plot_pulse_shares(_records(with_rec=False), tmp_path / "b.png") is None
-    assert plot_recruitment_rho(_records(), tmp_path / "a.png").stat().st_size > 1000
-    assert plot_pulse_shares(_records(), tmp_path / "b.png").stat().st_size > 1000
-    names = {p.name for p in make_plots(None, _records(), tmp_path / "all")}
+def test_run_log_plots_draw_rho_null_and_shares(recruitment_records):
+    """rho 0.1 g and its null 0.73 per generation; pulse shares 0.5, 0.3, 0.2 (the
+    records' hand-set numbers), in both muscles' panels."""
+    recs = recruitment_records(5)
+    for ax in draw_recruitment_rho(recs):
+        rho, null = ax.get_lines()[:2]
+        np.testing.assert_array_equal(rho.get_xdata(), np.arange(5))
+        np.testing.assert_allclose(rho.get_ydata(), 0.1 * np.arange(5))
+        np.testing.assert_array_equal(null.get_ydata(), np.full(5, 0.73))
+    for ax in draw_pulse_shares(recs):
+        ys = {ln.get_label(): ln.get_ydata() for ln in ax.get_lines()}
+        np.testing.assert_array_equal(ys["S (probe)"], np.full(5, 0.5))
+        np.testing.assert_array_equal(ys["FR (probe)"], np.full(5, 0.3))
+        np.testing.assert_array_equal(ys["FF (probe)"], np.full(5, 0.2))
+
+
+def test_run_log_plots(tmp_path, recruitment_records):
+    assert plot_recruitment_rho(recruitment_records(with_rec=False), tmp_path / "a.png") is None
+    assert plot_pulse_shares(recruitment_records(with_rec=False), tmp_path / "b.png") is None
+    assert plot_recruitment_rho(recruitment_records(), tmp_path / "a.png").stat().st_size > 1000
+    assert plot_pulse_shares(recruitment_records(), tmp_path / "b.png").stat().st_size > 1000
+    names = {p.name for p in make_plots(None, recruitment_records(), tmp_path / "all")}
     assert names == {"fitness_terms.png", "recruitment_rho.png", "pulse_shares.png"}
-    names = {p.name for p in make_plots(None, _records(with_rec=False), tmp_path / "none")}
+    names = {p.name for p in make_plots(None, recruitment_records(with_rec=False), tmp_path / "none")}
     assert names == {"fitness_terms.png"}
