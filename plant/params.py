@@ -33,14 +33,11 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-import numbers
-from dataclasses import dataclass, field
-from typing import Any, Literal, NamedTuple
+from dataclasses import dataclass
+from typing import Any, Literal
 
 import numpy as np
 
-from plant import libm
-from plant import layout as L
 from plant import pool
 from plant.formulas import (  # the seed's constants and formulas, re-exported
     FIBRE_DIAMETER_UM, FIBRE_TYPES, GF_TO_N, KMIN_FLOOR,
@@ -48,6 +45,12 @@ from plant.formulas import (  # the seed's constants and formulas, re-exported
     c0_for, fibres_per_unit, k_min_for, k_pec0, k_sec0, l_com, moment_of_inertia,
     round_half_up, v_max_for,
 )
+# the kernel arrays (plant/kernel_arrays.py) and the fields' declarations and checks
+# (plant/param_fields.py) live in their own modules; short local names for the field
+# declarations below
+from plant.kernel_arrays import PlantArrays, build_kernel_arrays
+from plant.param_fields import (NON_NEGATIVE as _NONNEG, POSITIVE as _POS, PlantParamsError,
+                                coerce_field as _coerce, param_field as _p, refuse as _fail)
 
 __all__ = [
     "PlantParams", "PlantParamsError", "PlantArrays",
@@ -56,32 +59,6 @@ __all__ = [
     "fibres_per_unit", "k_min_for", "c0_for", "v_max_for", "k_sec0", "k_pec0",
     "a_eff_cm2", "moment_of_inertia", "l_com", "round_half_up",
 ]
-
-class PlantParamsError(ValueError):
-    """A refused plant parameter: one line naming the key and what was expected."""
-
-
-class PlantArrays(NamedTuple):
-    """Kernel arrays of one parameter set, laid out per ``plant/layout.py``.
-
-    pj:  ``(NPJ,)`` float64, joint / scalar parameters (``PJ_*``), SI.
-    pmu: ``(NPMU, n_mu)`` float64, per-motor-unit parameters (``PMU_*``), gf/cm/s;
-         one row per field.
-    pm:  ``(2, NPM)`` float64, per-muscle parameters (``PM_*``), gf/cm.
-    """
-    pj: np.ndarray
-    pmu: np.ndarray
-    pm: np.ndarray
-
-
-def _p(default, unit: str, reason: str, kind: str = "float", check=None):
-    """A field with its unit, reason and validation rule in the metadata."""
-    return field(default=default,
-                 metadata={"unit": unit, "reason": reason, "kind": kind, "check": check})
-
-
-_POS = ("gt", 0.0)
-_NONNEG = ("ge", 0.0)
 
 
 @dataclass(frozen=True)
@@ -616,113 +593,4 @@ class PlantParams:
 
     @functools.cached_property
     def _kernel_master(self) -> PlantArrays:
-        pj = np.zeros(L.NPJ, dtype=np.float64)
-        pj[L.PJ_DT] = self.dt_s
-        pj[L.PJ_L1] = self.L1_m
-        pj[L.PJ_L2] = self.L2_m
-        pj[L.PJ_L3] = self.L3_m
-        pj[L.PJ_L4] = self.L4_m
-        pj[L.PJ_MASS] = self.mass_kg
-        pj[L.PJ_G] = self.g_m_per_s2
-        pj[L.PJ_LCOM] = self.L_com_m
-        pj[L.PJ_IJ] = self.I_j_kgm2
-        pj[L.PJ_KS] = self.K_s_Nm_per_rad
-        pj[L.PJ_BS] = self.B_s_Nms_per_rad
-        pj[L.PJ_CHI] = self.chi_rad
-        pj[L.PJ_FMULT] = self.force_multiplier
-        pj[L.PJ_GF_TO_N] = GF_TO_N
-        pj[L.PJ_RHO1] = self.rho1
-        pj[L.PJ_RHO3] = self.rho3
-        pj[L.PJ_DESENS_EPS] = self.desens_eps
-        pj[L.PJ_DPRIME_FD] = 1.0 if self.dprime == "finite_difference" else 0.0
-        pj[L.PJ_FD_H] = self.fd_h_rad
-        pj[L.PJ_STOP0] = 1.0 if self.stop_at_zero else 0.0
-        pj[L.PJ_OBS_ON] = 1.0 if self.obstacle_enabled else 0.0
-        pj[L.PJ_OBS_ANGLE] = self.obstacle_angle_rad
-        pj[L.PJ_OBS_DIR] = float(self.obstacle_dir)
-        pj[L.PJ_OBS_K] = self.obstacle_stiffness_Nm_per_rad
-        pj[L.PJ_OBS_B] = self.obstacle_damping_Nms_per_rad
-        pj[L.PJ_OBS_ARM] = self.obstacle_arm_resolved_m
-        pj[L.PJ_G_IA_V] = self.gain_Ia_velocity_Hz_per_m_per_s
-        pj[L.PJ_G_IA_L] = self.gain_Ia_stretch_Hz_per_m
-        pj[L.PJ_G_IB] = self.gain_Ib_Hz_per_N
-        pj[L.PJ_G_II] = self.gain_II_Hz_per_m
-        pj[L.PJ_G_III] = self.gain_III_Hz_per_m
-        pj[L.PJ_G_JOINT] = self.gain_joint_Hz_per_rad_per_s
-        pj[L.PJ_G_NOC_PI] = self.gain_noci_pi_Hz_per_Nm
-        pj[L.PJ_G_NOC_0] = self.gain_noci_0_Hz_per_rad
-        pj[L.PJ_G_CUT] = self.gain_cutaneous_Hz_per_N
-        pj[L.PJ_RATE_MAX] = self.rate_max_hz
-
-        tab = self._unit_table
-        pmu = np.zeros((L.NPMU, self.n_mu), dtype=np.float64)
-        pmu[L.PMU_MUSCLE] = tab["muscle"]
-        pmu[L.PMU_TYPE] = tab["type"]
-        pmu[L.PMU_TAU] = tab["tau_s"]
-        pmu[L.PMU_QDECAY] = libm.exp(-self.dt_s / tab["tau_s"])        # seed (38)
-        pmu[L.PMU_C0_NOM] = tab["c0_gf"]
-        pmu[L.PMU_KMIN] = tab["k_min"]
-        pmu[L.PMU_KSEC0] = tab["k_sec0_gf_per_cm"]
-        pmu[L.PMU_A] = self.hill_a_gf
-        pmu[L.PMU_B] = tab["b_cm_per_s"]
-        pmu[L.PMU_L0] = tab["l0_cm"]
-        pmu[L.PMU_ALPHA_S] = self.alpha_sec_per_cm
-        pmu[L.PMU_DESENS_EPS] = tab["desens_eps"]
-        pmu[L.PMU_COST] = tab["cost"]
-
-        pm = np.zeros((2, L.NPM), dtype=np.float64)
-        pm[:, L.PM_L0] = (self.l0_1_cm, self.l0_2_cm)
-        pm[:, L.PM_KPEC0] = self.k_pec0_gf_per_cm
-        pm[:, L.PM_ALPHA] = self.alpha_pec
-        out = PlantArrays(np.ascontiguousarray(pj), np.ascontiguousarray(pmu),
-                          np.ascontiguousarray(pm))
-        for a in out:
-            a.setflags(write=False)
-        return out
-
-
-# ---- field coercion / checks -----------------------------------------------------------
-
-def _fail(key: str, what: str, got: Any) -> None:
-    raise PlantParamsError(f"plant parameter {key!r}: {what}, got {got!r}")
-
-
-def _coerce(f: dataclasses.Field, v: Any) -> Any:
-    """Check a field's type and range; return the value in its canonical type."""
-    key, kind, check = f.name, f.metadata["kind"], f.metadata["check"]
-    if kind == "bool":
-        if not isinstance(v, (bool, np.bool_)):
-            _fail(key, "must be true or false", v)
-        return bool(v)
-    if kind == "choice":
-        if not isinstance(v, str) or v not in check[1]:
-            _fail(key, f"must be one of {list(check[1])}", v)
-        return v
-    if kind == "float_or_none" and v is None:
-        return None
-    if kind == "int":
-        if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Integral):
-            _fail(key, "must be an integer", v)
-        v = int(v)
-    else:  # float
-        if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real):
-            _fail(key, "must be a number", v)
-        v = float(v)
-        if not math.isfinite(v):
-            _fail(key, "must be finite", v)
-    if check is None:
-        return v
-    op = check[0]
-    if op == "gt" and not v > check[1]:
-        _fail(key, f"must be > {check[1]:g}", v)
-    elif op == "ge" and not v >= check[1]:
-        _fail(key, f"must be >= {check[1]:g}", v)
-    elif op == "interval_oo" and not check[1] < v < check[2]:
-        _fail(key, f"must be in ({check[1]:g}, {check[2]:g})", v)
-    elif op == "interval_oc" and not check[1] < v <= check[2]:
-        _fail(key, f"must be in ({check[1]:g}, {check[2]:g}]", v)
-    elif op == "interval_cc" and not check[1] <= v <= check[2]:
-        _fail(key, f"must be in [{check[1]:g}, {check[2]:g}]", v)
-    elif op == "choice" and v not in check[1]:
-        _fail(key, f"must be one of {list(check[1])}", v)
-    return v
+        return build_kernel_arrays(self)
