@@ -44,6 +44,7 @@ from genomes.mn_noise import NoiseParams
 from genomes.network import NetworkArrays, build_network_arrays
 from plant.errors import UserError
 from plant.layout import N_SENS, SENSOR_NAMES
+from plant.params import PlantParams
 
 __all__ = ["DirectEncodingParams", "DirectEncoding", "CommonDriveParams", "CommonDriveEncoding",
            "ENCODINGS", "make_encoding", "encoding_from_dict", "seed_pool_units"]
@@ -281,7 +282,6 @@ class DirectEncoding:
 
 def seed_pool_units() -> tuple[np.ndarray, np.ndarray]:
     """``(sizes, muscle)`` of the default plant's units: nominal C0 [gf] and muscle (0, 1), ``(n_mu,)``."""
-    from plant.params import PlantParams
 
     p = PlantParams()
     return (np.array(p.mu_c0_gf, dtype=np.float64), np.array(p.mu_muscle, dtype=np.int64))

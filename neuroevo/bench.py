@@ -38,6 +38,7 @@ import argparse
 import json
 import os
 import pathlib
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -196,7 +197,6 @@ def main(quick: bool = False, skip_cold: bool = False, kernel: str | None = None
 
 def _both_kernels(quick: bool, skip_cold: bool, rounds: int = 3) -> int:
     """The demo (warm) with each kernel, ``rounds`` interleaved rounds; medians and the ratio."""
-    import statistics
 
     demo = _demo_path()
     gens = 2 if quick else 4

@@ -31,6 +31,7 @@ import json
 import os
 import pathlib
 import sys
+import warnings
 from typing import Optional, Sequence
 
 import yaml
@@ -240,7 +241,6 @@ def cmd_inspect(args) -> int:
 
 def cmd_export(args) -> int:
     """``neuroevo export``: one summary line; each NIR export warning one stderr line."""
-    import warnings
     from neuroevo.export import NIRExportWarning, export_run
     if args.generation is not None and args.genome is not None:
         raise UserError("--generation and --genome: give one of them, not both")

@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import json
 import pathlib
+from importlib.metadata import PackageNotFoundError, version
 from typing import Optional
 
 __all__ = ["RESULT_PACKAGES", "RESULT_NEUTRAL", "result_sources", "code_version"]
@@ -54,7 +55,6 @@ def code_version() -> dict:
     """
     global _CODE_VERSION
     if _CODE_VERSION is None:
-        from importlib.metadata import PackageNotFoundError, version
         try:
             pkg = version("neuroevo")
         except PackageNotFoundError:  # pragma: no cover

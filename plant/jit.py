@@ -30,6 +30,7 @@ import types
 from pathlib import Path
 
 import numba
+import llvmlite.binding as llvm
 from numba import njit
 
 _ROOT = Path(__file__).resolve().parent.parent
@@ -95,7 +96,6 @@ def _configure_llvm() -> None:
     tests check it).  They are process-wide LLVM options, set before
     anything compiles.
     """
-    import llvmlite.binding as llvm
     llvm.set_option("", "-runtime-memory-check-threshold=256")
     llvm.set_option("", "-vectorize-memory-check-threshold=512")
     llvm.set_option("", "-force-vector-interleave=2")

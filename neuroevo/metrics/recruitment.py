@@ -121,6 +121,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from plant.formulas import GF_TO_N
+
 TYPE_NAMES = ("S", "FR", "FF")
 #: a C0 ratio below this counts as desensitized in ``time_below_0p9_s``
 DESENS_LEVEL = 0.9
@@ -312,7 +314,6 @@ def unit_sizes(params: Any) -> tuple[np.ndarray, np.ndarray]:
     f_max_N: (2,) each muscle's maximal force [N]: force_multiplier * sum of
     its units' nominal C0 * 9.807e-3 N/gf (seed (30), (41) at full tension,
     passive tension excluded)."""
-    from plant.params import GF_TO_N
 
     c0 = np.array(params.mu_c0_gf, dtype=np.float64)
     f_max = np.array(params.max_force_gf, dtype=np.float64) * params.force_multiplier * GF_TO_N

@@ -34,6 +34,7 @@ import numpy as np
 from neuroevo.errors import UserError
 from neuroevo.evolution.loop import genome_sha256
 from neuroevo.runs import checkpoint as ck
+from neuroevo.runs.runlog import read_generations, runlog_path
 
 __all__ = ["Champion", "find_champion", "champion_from_checkpoint", "locate_first_logged",
            "generation_record", "same_bits", "read_records"]
@@ -96,7 +97,6 @@ def locate_first_logged(sha: str, score: Optional[float],
 def read_records(run_dir: str | os.PathLike, *, missing_ok: bool = True) -> list[dict]:
     """The run log's generation records (``runlog.read_generations``); ``[]`` without a
     run log when ``missing_ok``, else ``UserError``; an unreadable log is a ``UserError``."""
-    from neuroevo.runs.runlog import read_generations, runlog_path
 
     path = runlog_path(run_dir)
     if not path.is_file():

@@ -12,6 +12,7 @@ import pathlib
 from typing import Callable, Optional
 
 import numpy as np
+from deap import base, tools
 
 import genomes
 from neuroevo.errors import UserError
@@ -26,7 +27,6 @@ def pareto_front(costs: np.ndarray) -> np.ndarray:
     """The rows of ``costs`` ``(n, n_objectives)`` (all minimised) that no other row
     dominates (``deap.tools.sortNondominated``'s first front; equal rows all kept), in
     their original order."""
-    from deap import base, tools
 
     class _Cost(base.Fitness):
         weights = (-1.0,) * costs.shape[1]

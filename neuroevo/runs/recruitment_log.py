@@ -32,6 +32,7 @@ results: it reads the genes and evaluates on its own.
 from __future__ import annotations
 
 import os
+import sys
 import time
 import math
 from typing import Any, Mapping, Sequence
@@ -271,7 +272,6 @@ def recruitment_of_best(spec, genes: np.ndarray, generation: int, index: int) ->
     when switched off (:data:`ENV_VAR`).  One :class:`GenerationRecruitment` per
     spec and mode.  A failure is reported once on stderr and switches the
     measurement off for the rest of the run (the run itself goes on)."""
-    import sys
 
     mode = mode_from_env()
     if mode == "off":

@@ -42,6 +42,13 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
+from plant import layout as L
+from plant.geometry import geometry
+from plant.muscle import pec_tension, tension_length
+from plant.step import net_torque
+
 __all__ = ["flexor_forces", "max_flexor_torque_nm", "holding_capacity_nm"]
 
 M_TO_CM = 100.0
@@ -50,11 +57,7 @@ M_TO_CM = 100.0
 def flexor_forces(plant_params, theta_rad: float) -> tuple[float, float]:
     """``(F1_max, F2_passive)`` [N] at rest at ``theta_rad``: muscle 1 tetanised at nominal C0
     (isometric), muscle 2 passive (its PEC tension only)."""
-    import numpy as np
 
-    from plant import layout as L
-    from plant.geometry import geometry
-    from plant.muscle import pec_tension, tension_length
 
     pj, pmu, pm = plant_params.kernel_arrays()
     g = geometry(float(theta_rad), pj[L.PJ_L1], pj[L.PJ_L2], pj[L.PJ_L3], pj[L.PJ_RHO1],
@@ -71,8 +74,6 @@ def flexor_forces(plant_params, theta_rad: float) -> tuple[float, float]:
 
 def max_flexor_torque_nm(plant_params, theta_rad: float) -> float:
     """``T_max(theta)`` [N m]: muscle 1's isometric torque, all its units tetanised (module doc)."""
-    from plant import layout as L
-    from plant.geometry import geometry
 
     pj = plant_params.kernel_arrays().pj
     sphi = geometry(float(theta_rad), pj[L.PJ_L1], pj[L.PJ_L2], pj[L.PJ_L3], pj[L.PJ_RHO1],
@@ -83,9 +84,6 @@ def max_flexor_torque_nm(plant_params, theta_rad: float) -> float:
 
 def holding_capacity_nm(plant_params, theta_rad: float) -> float:
     """``C(theta)`` [N m]: the largest external (extending) load held at ``theta`` (module doc)."""
-    from plant import layout as L
-    from plant.geometry import geometry
-    from plant.step import net_torque
 
     pj = plant_params.kernel_arrays().pj
     th = float(theta_rad)

@@ -13,6 +13,7 @@ from __future__ import annotations
 from typing import Any, Mapping
 
 from neuroevo.errors import UserError
+from neuroevo.sim.tasks import make_task
 
 __all__ = ["PROBES", "PROBE_SEED", "resolve_probe"]
 
@@ -49,7 +50,6 @@ def resolve_probe(probe: Any) -> dict | None:
     probe whose task this version does not have, raises :class:`UserError`."""
     if probe is None:
         return None
-    from neuroevo.sim.tasks import make_task
 
     if isinstance(probe, str):
         if probe not in PROBES:

@@ -12,6 +12,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from neuroevo.errors import UserError
+from neuroevo.sim.loads import holding_capacity_nm, max_flexor_torque_nm
 
 __all__ = ["TASK_STREAM", "Episodes", "TaskBase", "episode_rng"]
 
@@ -174,7 +175,6 @@ def _clip_angle(x: float) -> float:
 
 def _check_load(task, plant_params, targets_rad, peak_nm_of, key: str) -> None:
     """UserError when the load ``peak_nm_of(target)`` [N m] exceeds the holding capacity there."""
-    from neuroevo.sim.loads import holding_capacity_nm, max_flexor_torque_nm
 
     for tg in targets_rad:
         need = peak_nm_of(tg)
