@@ -38,6 +38,7 @@ import argparse
 import json
 import os
 import pathlib
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -82,7 +83,7 @@ def _child(spec: dict) -> None:
 
 def _spawn(experiment, overrides, cache_dir, run_dir, kernel=None) -> dict:
     """Run one case in a fresh subprocess; ``cache_dir`` None: the numba cache every run
-    of this checkout uses (``core.jit``'s folder, or the user's ``NUMBA_CACHE_DIR``)."""
+    of this checkout uses (``plant.jit``'s folder, or the user's ``NUMBA_CACHE_DIR``)."""
     env = dict(os.environ)
     if cache_dir is not None:
         env["NUMBA_CACHE_DIR"] = str(cache_dir)
@@ -196,7 +197,6 @@ def main(quick: bool = False, skip_cold: bool = False, kernel: str | None = None
 
 def _both_kernels(quick: bool, skip_cold: bool, rounds: int = 3) -> int:
     """The demo (warm) with each kernel, ``rounds`` interleaved rounds; medians and the ratio."""
-    import statistics
 
     demo = _demo_path()
     gens = 2 if quick else 4

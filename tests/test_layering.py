@@ -5,12 +5,13 @@ inside functions too (a lazy import is still a dependency).  The layers, lowest
 first; a module may import its own layer and the ones below, never above:
 
 ====  ===========================================================================
- 0    ``core``                  errors, numba configuration, code version
- 1    ``plant``                 the musculoskeletal plant (its kernels)
- 2    ``genomes``               encodings, the spiking network (its kernels)
+ 0    ``plant``                 the musculoskeletal plant (its kernels), and what every
+                                package stands on: ``plant.errors`` (``UserError``),
+                                ``plant.jit`` (the numba configuration), ``plant.libm``
+ 1    ``genomes``               encodings, the spiking network (its kernels)
+ 2    ``neuroevo.errors``, ``neuroevo.version``   (the error re-exported, the code version)
  3    ``neuroevo.sim``          tasks, the closed-loop kernel, evaluate, episode traces;
-      ``neuroevo.analysis.recruitment`` (metrics of one trace, used by the plots) and
-      ``neuroevo.analysis.order_stats`` (tau_b, its null, the recruitment range)
+      ``neuroevo.metrics``      (pure metrics: recruitment of one trace, tau_b, its null)
  4    ``neuroevo.config``       the experiment schema (the task schema is sim's)
  5    ``neuroevo.evolution``    algorithms, operators, the generation loop, fitness
  6    ``neuroevo.backends``     local and Dask evaluation
@@ -21,9 +22,9 @@ first; a module may import its own layer and the ones below, never above:
       facade, its names resolved lazily), ``neuroevo.api``, ``neuroevo.plot``
 ====  ===========================================================================
 
-Besides: no import cycle among the units of the table (a package, or a module placed
-apart like ``neuroevo.analysis.recruitment``; modules of one package may import each
-other lazily), and the kernels (``plant``, ``genomes``,
+Every module sits in the layer of its package: no module is placed apart.  Besides:
+no import cycle among the units of the table (modules of one package may import each
+other), and the kernels (``plant``, ``genomes``,
 ``neuroevo.sim.closed_loop``, ``neuroevo.sim.lockstep``, ``neuroevo.sim.lanes``, ``neuroevo.sim.block_network``) import nothing of config, evolution, runs, view or the CLI.
 """
 import ast
@@ -32,13 +33,13 @@ import pathlib
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-PACKAGES = ("core", "plant", "genomes", "neuroevo")
+PACKAGES = ("plant", "genomes", "neuroevo")
 
 LAYERS = [
-    ("core",),
     ("plant",),
     ("genomes",),
-    ("neuroevo.sim", "neuroevo.analysis.recruitment", "neuroevo.analysis.order_stats"),
+    ("neuroevo.errors", "neuroevo.version"),
+    ("neuroevo.sim", "neuroevo.metrics"),
     ("neuroevo.config",),
     ("neuroevo.evolution",),
     ("neuroevo.backends",),
@@ -115,7 +116,7 @@ def layer_of(module: str) -> int:
 
 
 def test_every_module_has_a_layer():
-    assert {"core.errors", "plant.step", "genomes.network", "neuroevo.sim.closed_loop",
+    assert {"plant.errors", "neuroevo.errors", "neuroevo.version", "plant.step", "genomes.network", "neuroevo.sim.closed_loop",
             "neuroevo.config.load", "neuroevo.cli"} <= set(MODULES)
     for m in MODULES:
         layer_of(m)
@@ -188,12 +189,11 @@ def test_the_checker_sees_a_violation():
 
 
 @pytest.mark.parametrize("pkg,allowed", [
-    ("core", ()),
-    ("plant", ("core",)),
-    ("genomes", ("core", "plant")),
+    ("plant", ()),
+    ("genomes", ("plant",)),
 ])
 def test_base_packages(pkg, allowed):
-    """core imports nothing of the project; plant only core; genomes only core and plant."""
+    """plant imports nothing of the project but itself; genomes only plant."""
     bad = [f"{m} imports {d}" for m, deps in sorted(GRAPH.items())
            if m == pkg or m.startswith(pkg + ".")
            for d in sorted(deps)

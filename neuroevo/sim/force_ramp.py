@@ -32,7 +32,7 @@ from typing import Literal, Optional
 import numpy as np
 from pydantic import Field, model_validator
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.sim.task_base import AngleDeg, Episodes, TaskBase
 
 __all__ = ["ForceRampTask"]

@@ -23,7 +23,7 @@ import json
 import pathlib
 import yaml
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 
 __all__ = ["write_results", "champion_file", "condition_file", "condition_config",
            "CHAMPIONS", "CONDITIONS", "DROPPED_KEYS"]

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.sim.evaluate import task_plant
 from neuroevo.sim.probes import PROBES, resolve_probe
 from neuroevo.sim.tasks import ForceRampTask, make_task

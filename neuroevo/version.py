@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import json
 import pathlib
+from importlib.metadata import PackageNotFoundError, version
 from typing import Optional
 
 __all__ = ["RESULT_PACKAGES", "RESULT_NEUTRAL", "result_sources", "code_version"]
@@ -18,7 +19,7 @@ __all__ = ["RESULT_PACKAGES", "RESULT_NEUTRAL", "result_sources", "code_version"
 _ROOT = pathlib.Path(__file__).resolve().parent.parent
 
 #: Packages whose sources decide the results of a run (relative to the repo root).
-RESULT_PACKAGES = ("core", "plant", "genomes", "neuroevo")
+RESULT_PACKAGES = ("plant", "genomes", "neuroevo")
 
 #: Parts of those packages that cannot change a run's results (views, exports,
 #: the command line, benchmarks, analysis of finished runs, study bookkeeping,
@@ -54,7 +55,6 @@ def code_version() -> dict:
     """
     global _CODE_VERSION
     if _CODE_VERSION is None:
-        from importlib.metadata import PackageNotFoundError, version
         try:
             pkg = version("neuroevo")
         except PackageNotFoundError:  # pragma: no cover
