@@ -25,8 +25,12 @@ reaches its peak rate, pymuscle's ``max_excitation``):
 - **size-principle drive**: the reference controller's motoneurons
   (``neuroevo.analysis.baselines.size_principle_genes``, its biases and tau_m) under one
   common constant drive E [mV] (``genomes.run_network``, the kernels' LIF, with 0.5 mV of
-  independent motoneuron noise so that they do not fire in lockstep), their spikes
-  pulsing the plant: our whole pool, thresholds and rates included.  Its maximal
+  independent motoneuron noise, ISI CV 0.155), their rates (measured over the second half)
+  pulsing the plant as desynchronised trains like the rate drive's: our pool's thresholds
+  and rates.  Their own spikes are not used: identical noise-free-ish LIFs switched on
+  together stay nearly in lockstep far above threshold, and the synchronous volleys make
+  the plant's mean force jump from one level to the next (a property of this open-loop
+  set-up, not of the pool).  Its maximal
   excitation is the drive at which the largest unit fires at pymuscle's last peak rate.
 
 The limb rests on the ``levels`` task's support at 90 deg, pressed onto it by a constant
@@ -228,8 +232,8 @@ def compare(n: int, Pool, Fibers, seconds: float) -> dict:
     rates_pm = np.array([pymuscle_rates(pool, f * emax_pm) for f in FRACTIONS])
     force_pm = np.array([pymuscle_force(pool, fibers, f * emax_pm) for f in FRACTIONS])
     f_rate, exc_rate = plant_force(params, m1, rate_pulses(rates_pm, n_steps, dt), seconds)
-    pul_lif, rates_lif = lif_spikes(bias, tau_m, theta, t_ref, FRACTIONS * emax_ours, n_steps)
-    f_lif, exc_lif = plant_force(params, m1, pul_lif, seconds)
+    _pul, rates_lif = lif_spikes(bias, tau_m, theta, t_ref, FRACTIONS * emax_ours, n_steps)
+    f_lif, exc_lif = plant_force(params, m1, rate_pulses(rates_lif, n_steps, dt), seconds)
     recruited = lambda r: (r > 0).sum(axis=1)                   # noqa: E731
     # 5. one unit alone at fixed rates: its force over its tetanic share of F1_max (ours) and
     # Fuglevand's normalised force s(T_i r / 1000) (pymuscle)
