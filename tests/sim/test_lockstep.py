@@ -171,7 +171,7 @@ def _reference_state(net, params, ep, noise):
     div = np.zeros((net.n_pop, n_ep), dtype=np.bool_)
     cl._closed_loop_kernel_serial(
         pa.pj, pa.pmu, pa.pm, ep.theta0, ep.omega0, ep.target, ep.ext_torque, ep.settle_steps,
-        noise, True, np.zeros((1, 1)), False,            # no force reference (closed_loop.force_ref_array)
+        noise, True, *cl.force_ref_array(None, n_ep, n_steps),   # no force reference: the placeholder
         net.substeps, net.dt_n, net.w, net.delay, net.decay_m, net.bias_term,
         net.prop_e, net.prop_i, net.theta, net.decay_e, net.decay_i, net.v_reset, net.n_ref,
         net.mn0, net.cmd_centers, net.cmd_width, net.cmd_rate_max, net.cmd_rate_base,
