@@ -171,14 +171,25 @@ def _window_mask(window: Any, time_s: np.ndarray, dt: float, n: int, name: str) 
 def _ranks2(x: np.ndarray) -> np.ndarray:
     """Twice the average ranks (1-based) of ``x`` (no NaN): int64, exact (ties give halves).
 
-    ``2 * scipy.stats.rankdata(x, method="average")``: average ranks are whole or
-    half numbers, exact in float64, so twice them are exact integers.  scipy.stats
-    is imported here, not at the top: a run process that logs no recruitment
-    never imports it (0.6 s).
+    ``2 * scipy.stats.rankdata(x, method="average")`` (tested against it), in integers:
+    a tie group over sorted positions ``i..j`` (0-based) has twice-rank ``i + j + 2``.
+    Written out, not scipy's call: :func:`rho_null` ranks the sizes, and the study
+    workers' forkserver preload fills rho's null cache (``study/worker_preload.py``)
+    without importing ``scipy.stats`` (0.7 s of every study's start;
+    ``tests/study/test_dask_workers.py`` checks it).
     """
-    from scipy.stats import rankdata
-
-    return np.rint(2.0 * rankdata(np.asarray(x), method="average")).astype(np.int64)
+    x = np.asarray(x)
+    n = x.size
+    order = np.argsort(x, kind="stable")
+    xs = x[order]
+    first = np.empty(n, dtype=bool)
+    first[:1] = True
+    first[1:] = xs[1:] != xs[:-1]
+    starts = np.flatnonzero(first)
+    ends = np.append(starts[1:], n) - 1
+    out = np.empty(n, dtype=np.int64)
+    out[order] = (starts + ends + 2)[np.cumsum(first) - 1]
+    return out
 
 
 def _rho_from_ranks2(rx: np.ndarray, ry: np.ndarray) -> float:
@@ -207,7 +218,7 @@ def spearman_rho(sizes: Sequence[float], thresholds: Sequence[float]) -> float:
     thresholds tied.
 
     ``scipy.stats.spearmanr(sizes, thresholds).statistic`` rounded to
-    ``RHO_DECIMALS`` (tested against it), computed from scipy's ranks
+    ``RHO_DECIMALS`` (tested against it), computed from the twice-ranks
     (:func:`_ranks2`) with integer sums: the arithmetic of the null
     (:func:`_null_values`), so a rho and a null value of the same correlation are
     the same float; spearmanr's own float sums could differ from the null's in the

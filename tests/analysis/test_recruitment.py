@@ -510,24 +510,13 @@ def test_bad_arguments_raise_value_error():
 
 @settings(max_examples=200, deadline=None)
 @given(st.lists(st.sampled_from([-1.5, 0.0, 0.25, 2.0, 7.0, math.inf]), min_size=1, max_size=12))
-def test_ranks2_equals_the_written_out_ranks_of_before(values):
-    """scipy's ranks (issue 23) give the twice-average-ranks of the hand-written
-    version they replaced, copied here as it stood (ties, inf): the same int64s."""
+def test_ranks2_is_twice_scipy_average_ranks(values):
+    """The written-out twice-average-ranks equal 2 x scipy.stats.rankdata (ties, inf)."""
     from neuroevo.metrics.recruitment import _ranks2
     x = np.asarray(values)
-    n = x.size
-    order = np.argsort(x, kind="stable")
-    xs = x[order]
-    first = np.empty(n, dtype=bool)
-    first[:1] = True
-    first[1:] = xs[1:] != xs[:-1]
-    starts = np.flatnonzero(first)
-    ends = np.append(starts[1:], n) - 1
-    old = np.empty(n, dtype=np.int64)
-    old[order] = (starts + ends + 2)[np.cumsum(first) - 1]
     got = _ranks2(x)
     assert got.dtype == np.int64
-    np.testing.assert_array_equal(got, old)
+    np.testing.assert_array_equal(got, np.rint(2.0 * stats.rankdata(x, method="average")).astype(np.int64))
 
 
 @settings(max_examples=200, deadline=None)
