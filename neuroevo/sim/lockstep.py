@@ -98,7 +98,7 @@ from plant.params import PlantArrays
 from plant.step import plant_init, plant_step
 
 __all__ = ["BLOCK", "LaneParams", "EpisodeArrays", "PairState", "KernelOutputs", "lane_params",
-           "command_table", "run_lockstep"]
+           "command_table", "run_lockstep", "TraceChunks"]
 
 #: Pairs per lockstep block.  The default network has 32 LIF neurons, so a block's LIF
 #: loop is 8 x 32 = 256 doubles: 32 AVX-512 registers of 8 doubles (LLVM emits 4-wide
@@ -111,8 +111,10 @@ BLOCK = 8
 # ---------------------------------------------------------------- per-lane parts of a step
 
 @law_inline
-def _lane_before_net(step, tg, q, net, ep, st, out, tr):
-    """Pair ``q`` before the step's sub-steps: overshoot segments, encoder increments, pulses."""
+def _lane_before_net(step, ts, tg, q, net, ep, st, out, tr):
+    """Pair ``q`` before the step's sub-steps: overshoot segments, encoder increments, pulses.
+
+    ``ts``: the step's row in ``tr`` (``step`` minus the first step of the call's range)."""
     js, fa = st.js[q], st.facc[q]
     th_start = js[JS_THETA]
     if step == 0 or abs(tg - fa[F_PREV_TGT]) > OVERSHOOT_JUMP_RAD:
@@ -133,9 +135,9 @@ def _lane_before_net(step, tg, q, net, ep, st, out, tr):
     if out.record:
         tcol = out.tcol
         for m in range(st.pulses.shape[1]):
-            tr[step, tcol[TC_MN_SPIKES] + m] = 0.0
+            tr[ts, tcol[TC_MN_SPIKES] + m] = 0.0
         for j in range(net.n_sens + net.n_cmd):
-            tr[step, tcol[TC_IN_SPIKES] + j] = 0.0
+            tr[ts, tcol[TC_IN_SPIKES] + j] = 0.0
 
 
 @law_inline
@@ -154,10 +156,11 @@ def _park(q, v_reset, st):
 
 
 @law_inline
-def _lane_after_net(step, tg, ext_torque, fr, q, plant, ep, st, out, tr):
+def _lane_after_net(step, ts, tg, ext_torque, fr, q, plant, ep, st, out, tr):
     """Pair ``q`` after the step's sub-steps: network check, plant step, divergence, metrics.
 
-    ``fr``: the step's force reference [N] (a force task's; 0 when none).
+    ``ts``: the step's row in ``tr``; ``fr``: the step's force reference [N] (a force
+    task's; 0 when none).
     Returns False when the pair diverged at this step (its accumulators then say so).
     """
     pj, pmu, pm = plant.pj, plant.pmu, plant.pm
@@ -239,23 +242,23 @@ def _lane_after_net(step, tg, ext_torque, fr, q, plant, ep, st, out, tr):
         ia[I_WITHDRAW] += 1
     if out.record:
         tcol = out.tcol
-        tr[step, tcol[TC_THETA]] = th
-        tr[step, tcol[TC_OMEGA]] = om
-        tr[step, tcol[TC_TARGET]] = tg
-        tr[step, tcol[TC_CONTACT_F]] = js[JS_CONTACT_F]
-        tr[step, tcol[TC_EXT_TORQUE]] = js[JS_TORQUE_EXT]
-        tr[step, tcol[TC_LIMIT]] = js[JS_LIMIT]
+        tr[ts, tcol[TC_THETA]] = th
+        tr[ts, tcol[TC_OMEGA]] = om
+        tr[ts, tcol[TC_TARGET]] = tg
+        tr[ts, tcol[TC_CONTACT_F]] = js[JS_CONTACT_F]
+        tr[ts, tcol[TC_EXT_TORQUE]] = js[JS_TORQUE_EXT]
+        tr[ts, tcol[TC_LIMIT]] = js[JS_LIMIT]
         for mm in range(2):
-            tr[step, tcol[TC_LENGTH] + mm] = mo[mm, MO_LENGTH]
-            tr[step, tcol[TC_VELOCITY] + mm] = mo[mm, MO_VELOCITY]
-            tr[step, tcol[TC_FORCE] + mm] = mo[mm, MO_FORCE]
+            tr[ts, tcol[TC_LENGTH] + mm] = mo[mm, MO_LENGTH]
+            tr[ts, tcol[TC_VELOCITY] + mm] = mo[mm, MO_VELOCITY]
+            tr[ts, tcol[TC_FORCE] + mm] = mo[mm, MO_FORCE]
         for u in range(n_mu):
-            tr[step, tcol[TC_QC] + u] = ms[MS_QC, u]
-            tr[step, tcol[TC_C0] + u] = ms[MS_C0, u]
-            tr[step, tcol[TC_TSEC] + u] = ms[MS_TSEC, u]
-            tr[step, tcol[TC_PULSES] + u] = pulses[u]
+            tr[ts, tcol[TC_QC] + u] = ms[MS_QC, u]
+            tr[ts, tcol[TC_C0] + u] = ms[MS_C0, u]
+            tr[ts, tcol[TC_TSEC] + u] = ms[MS_TSEC, u]
+            tr[ts, tcol[TC_PULSES] + u] = pulses[u]
         for j in range(sens.shape[0]):
-            tr[step, tcol[TC_AFFERENTS] + j] = sens[j]
+            tr[ts, tcol[TC_AFFERENTS] + j] = sens[j]
     return True
 
 
@@ -312,9 +315,52 @@ def _lane_outputs(q, n_ep, n_steps, n_mu, dt, ep, st, out):
 
 # ---------------------------------------------------------------- one block
 
+@law_inline
+def _start_block(q0, q1, plant, ep, st, n_ep, v_reset, L, phase, v, i_e, i_i, refr, spk_in,
+                 spk_post):
+    """Pairs ``q0 .. q1 - 1`` at the start of their episodes: plant, accumulators, and the
+    network at rest (``genomes.network.network_reset``, block-wide, on the block's flat views)."""
+    pj, pmu, pm = plant.pj, plant.pmu, plant.pm
+    n_mu = pmu.shape[1]
+    for q in range(q0, q1):
+        e = q % n_ep
+        plant_init(pj, pmu, pm, ep.theta0[e], ep.omega0[e], st.js[q], st.ms[q], st.mo[q], st.sens[q])
+        st.facc[q][:] = 0.0
+        st.iacc[q][:] = 0
+        st.iacc[q, I_ALIVE] = 1
+        st.iacc[q, I_K] = q // n_ep
+        c0_total = 0.0
+        for u in range(n_mu):
+            c0_total += pmu[PMU_C0_NOM, u]
+        st.facc[q, F_C0_TOTAL] = c0_total
+        cost_total = 0.0
+        for u in range(n_mu):
+            cost_total += pmu[PMU_COST, u]
+        st.facc[q, F_COST_TOTAL] = cost_total
+    phase[:] = 0.0
+    v[:] = v_reset
+    i_e[:] = 0.0
+    i_i[:] = 0.0
+    refr[:] = 0
+    spk_in[:] = 0
+    spk_post[:] = 0
+    st.count[q0:q1] = 0
+    for s in range(L):
+        st.ring_e[s, q0:q1] = 0.0
+        st.ring_i[s, q0:q1] = 0.0
+
+
 @law
-def _run_block(q0, q1, plant, net, lp, ep, st, out, nz):
-    """Simulate pairs ``q0 .. q1 - 1`` in lockstep to the end of their episodes.
+def _run_block(q0, q1, s0, s1, plant, net, lp, ep, st, out, nz):
+    """Simulate pairs ``q0 .. q1 - 1`` in lockstep over steps ``s0 .. s1 - 1`` of their episodes.
+
+    ``s0 == 0`` starts the pairs (plant, network and accumulators at their initial
+    state); ``s0 > 0`` continues them from the state rows ``st`` (and ``nz.state``) a
+    call that ended at step ``s0`` left, so that consecutive ranges ``[0, a), [a, b),
+    ... [., n_steps)`` compute exactly the operations of one call over ``[0, n_steps)``
+    (the same bits).  The trace rows of step ``step`` are ``out.trace[q][step - s0]``;
+    the metrics and spike counts are written at the end of every call (final after the
+    range that ends at ``n_steps``).
 
     ``nz``: ``genomes.mn_noise.MnNoise``; when on, the LIF loop reads the block's rows of
     ``nz.bte`` (bias_term plus the sub-step's motoneuron noise, filled per live lane by
@@ -353,48 +399,29 @@ def _run_block(q0, q1, plant, net, lp, ep, st, out, nz):
     th = lp.theta[q0:q1].reshape(nb * n_post)
     fired = st.fired[q0]  # the block's delivery scratch (in_stride + n_pre - n_in,)
     btx = nz.bte[q0:q1].reshape(nb * n_post) if nz.on else bt
-    if nz.on:
+    if nz.on and s0 == 0:
         for q in range(q0, q1):
             bq, btq = nz.bte[q], lp.bias_term[q]
             for i in range(n_post):
                 bq[i] = btq[i]
             noise_start(q, q % n_ep, nz)
-
+    if s0 == 0:
+        _start_block(q0, q1, plant, ep, st, n_ep, v_reset, L, phase, v, i_e, i_i, refr, spk_in,
+                     spk_post)
+    n_alive = 0
     for q in range(q0, q1):
-        e = q % n_ep
-        plant_init(pj, pmu, pm, ep.theta0[e], ep.omega0[e], st.js[q], st.ms[q], st.mo[q], st.sens[q])
-        st.facc[q][:] = 0.0
-        st.iacc[q][:] = 0
-        st.iacc[q, I_ALIVE] = 1
-        st.iacc[q, I_K] = q // n_ep
-        c0_total = 0.0
-        for u in range(n_mu):
-            c0_total += pmu[PMU_C0_NOM, u]
-        st.facc[q, F_C0_TOTAL] = c0_total
-        cost_total = 0.0
-        for u in range(n_mu):
-            cost_total += pmu[PMU_COST, u]
-        st.facc[q, F_COST_TOTAL] = cost_total
-    # network at rest (genomes.network.network_reset, block-wide)
-    phase[:] = 0.0
-    v[:] = v_reset
-    i_e[:] = 0.0
-    i_i[:] = 0.0
-    refr[:] = 0
-    spk_in[:] = 0
-    spk_post[:] = 0
-    st.count[q0:q1] = 0
-    for s in range(L):
-        st.ring_e[s, q0:q1] = 0.0
-        st.ring_i[s, q0:q1] = 0.0
-    n_alive = nb
-    t_sub = 0
-    for step in range(n_steps):
+        if st.iacc[q, I_ALIVE] != 0:
+            n_alive += 1
+    t_sub = s0 * substeps
+    for step in range(s0, s1):
+        if n_alive == 0:
+            break
+        ts = step - s0
         for q in range(q0, q1):
             if st.iacc[q, I_ALIVE] != 0:
                 e = q % n_ep
                 tr = out.trace[q] if record else out.trace[0]
-                _lane_before_net(step, ep.target[e, step], q, net, ep, st, out, tr)
+                _lane_before_net(step, ts, ep.target[e, step], q, net, ep, st, out, tr)
         n_step[:] = 0
         for s in range(substeps):
             slot = t_sub % L
@@ -417,9 +444,9 @@ def _run_block(q0, q1, plant, net, lp, ep, st, out, nz):
                     sin_q = st.spk_in[q]
                     spost_q = st.spk_post[q]
                     for m in range(n_mu):
-                        tr[step, tcol[TC_MN_SPIKES] + m] += spost_q[n_inter + m]
+                        tr[ts, tcol[TC_MN_SPIKES] + m] += spost_q[n_inter + m]
                     for j in range(n_in):
-                        tr[step, tcol[TC_IN_SPIKES] + j] += sin_q[j]
+                        tr[ts, tcol[TC_IN_SPIKES] + j] += sin_q[j]
             t_sub += 1
         for q in range(q0, q1):
             if st.iacc[q, I_ALIVE] == 0:
@@ -427,8 +454,8 @@ def _run_block(q0, q1, plant, net, lp, ep, st, out, nz):
             e = q % n_ep
             tr = out.trace[q] if record else out.trace[0]
             fr = ep.fref[e, step] if ep.has_fref else 0.0
-            if not _lane_after_net(step, ep.target[e, step], ep.ext[e, step], fr, q, plant, ep, st,
-                                   out, tr):
+            if not _lane_after_net(step, ts, ep.target[e, step], ep.ext[e, step], fr, q, plant, ep,
+                                   st, out, tr):
                 _park(q, v_reset, st)
                 n_alive -= 1
         if n_alive == 0:
@@ -448,7 +475,8 @@ def _lockstep_impl(plant, net, lp, ep, st, out, block, nz):
     for b in prange(n_blocks):
         # only a call here: numba 0.68 (parallel=True) drops writes made through a
         # NamedTuple field in the prange body itself; inside _run_block they land
-        _run_block(b * block, min((b + 1) * block, n_pairs), plant, net, lp, ep, st, out, nz)
+        _run_block(b * block, min((b + 1) * block, n_pairs), 0, ep.target.shape[1], plant, net, lp,
+                   ep, st, out, nz)
 
 
 # the parallel build and the serial one (tests compare the two), both cached
@@ -473,20 +501,10 @@ def _kernel_net(net: NetworkArrays) -> NetworkArrays:
                         **{f: float(getattr(net, f)) for f in _NET_FLOATS})
 
 
-def run_lockstep(net, pj, pmu, pm, theta0, omega0, target, ext_torque, settle_steps,
-                 noise=None, *, record=False, parallel=True, block=BLOCK, return_state=False,
-                 force_ref=None, mn_noise=None):
-    """Same contract as :func:`neuroevo.sim.closed_loop.run_closed_loop`, same bits, faster.
-
-    ``net``: ``genomes.NetworkArrays`` (``n_pop`` networks); ``pj, pmu, pm``: plant
-    kernel arrays; ``theta0, omega0 (n_ep,)``; ``target, ext_torque (n_ep, n_steps)``;
-    ``noise``: optional ``(n_pop * n_ep, n_steps, n_in)``; ``force_ref``: optional
-    ``(n_ep, n_steps)`` muscle-1 force reference [N] of a force task; ``block``: pairs per lockstep
-    block (results do not depend on it); ``mn_noise``: optional ``genomes.mn_noise.MnNoise``
-    (as ``run_closed_loop``).  Returns ``(scalars, spikes_per_mu, diverged,
-    trace)`` as ``run_closed_loop`` does, and with ``return_state`` the final
-    :class:`PairState` fifth (for tests: the state of a pair that diverged is parked at rest).
-    """
+def _prepare(net, pj, pmu, pm, theta0, omega0, target, ext_torque, settle_steps, noise, record,
+             trace_steps, block, force_ref, mn_noise):
+    """Checked kernel arguments ``(plant, knet, lp, ep, st, out, nz)`` of :func:`run_lockstep`;
+    ``out.trace`` holds ``trace_steps`` rows per pair when ``record``."""
     plant = PlantArrays(_c(pj, np.float64), _c(pmu, np.float64), _c(pm, np.float64))
     theta0, omega0 = _c(theta0, np.float64), _c(omega0, np.float64)
     target, ext = _c(target, np.float64), _c(ext_torque, np.float64)
@@ -531,10 +549,81 @@ def run_lockstep(net, pj, pmu, pm, theta0, omega0, target, ext_torque, settle_st
     tcol = np.array([cols[name].start for name in _TRACE_NAMES], dtype=np.int64)
     out = KernelOutputs(np.zeros((n_pop, n_ep, N_METRICS)), np.zeros((n_pop, n_ep, n_mu), dtype=np.int64),
                         np.zeros((n_pop, n_ep), dtype=np.bool_), bool(record),
-                        np.zeros((n_pairs if record else 1, n_steps if record else 1, n_cols)), tcol)
-    kernel = _lockstep_kernel if parallel else _lockstep_kernel_serial
+                        np.zeros((n_pairs if record else 1, trace_steps if record else 1, n_cols)), tcol)
     nz = _check_mn_noise(mn_noise, net, n_pairs)
-    kernel(plant, knet, lane_params(knet, n_ep), ep, st, out, int(block), nz)
-    scalars = {name: np.ascontiguousarray(out.scal[:, :, i]) for i, name in enumerate(METRIC_NAMES)}
-    res = (scalars, out.spikes_mu, out.diverged, (out.trace if record else None))
+    return plant, knet, lane_params(knet, n_ep), ep, st, out, nz
+
+
+def _scalars(out) -> dict:
+    return {name: np.ascontiguousarray(out.scal[:, :, i]) for i, name in enumerate(METRIC_NAMES)}
+
+
+def run_lockstep(net, pj, pmu, pm, theta0, omega0, target, ext_torque, settle_steps,
+                 noise=None, *, record=False, parallel=True, block=BLOCK, return_state=False,
+                 force_ref=None, mn_noise=None):
+    """Same contract as :func:`neuroevo.sim.closed_loop.run_closed_loop`, same bits, faster.
+
+    ``net``: ``genomes.NetworkArrays`` (``n_pop`` networks); ``pj, pmu, pm``: plant
+    kernel arrays; ``theta0, omega0 (n_ep,)``; ``target, ext_torque (n_ep, n_steps)``;
+    ``noise``: optional ``(n_pop * n_ep, n_steps, n_in)``; ``force_ref``: optional
+    ``(n_ep, n_steps)`` muscle-1 force reference [N] of a force task; ``block``: pairs per lockstep
+    block (results do not depend on it); ``mn_noise``: optional ``genomes.mn_noise.MnNoise``
+    (as ``run_closed_loop``).  Returns ``(scalars, spikes_per_mu, diverged,
+    trace)`` as ``run_closed_loop`` does, and with ``return_state`` the final
+    :class:`PairState` fifth (for tests: the state of a pair that diverged is parked at rest).
+    """
+    n_steps = np.shape(target)[-1]
+    plant, knet, lp, ep, st, out, nz = _prepare(net, pj, pmu, pm, theta0, omega0, target, ext_torque,
+                                                settle_steps, noise, record, n_steps, block,
+                                                force_ref, mn_noise)
+    kernel = _lockstep_kernel if parallel else _lockstep_kernel_serial
+    kernel(plant, knet, lp, ep, st, out, int(block), nz)
+    res = (_scalars(out), out.spikes_mu, out.diverged, (out.trace if record else None))
     return res + (st,) if return_state else res
+
+
+class TraceChunks:
+    """The per-step trace of every pair, computed and handed out ``chunk_steps`` steps at a time.
+
+    ``TraceChunks(net, pj, pmu, pm, theta0, omega0, target, ext_torque, settle_steps,
+    noise=None, *, chunk_steps, force_ref=None, mn_noise=None)`` takes the arguments of
+    :func:`run_lockstep`.  Iterating yields ``(q, s0, rows)`` for pair ``q = individual *
+    n_ep + episode`` (ascending) and step ranges ``s0 .. s0 + len(rows) - 1`` (ascending,
+    ``chunk_steps`` long, the last one shorter): ``rows`` ``(len, n_cols)`` the trace rows
+    of those steps (columns: ``closed_loop.trace_columns``), a view that the next chunk
+    overwrites.  Each chunk runs :func:`_run_block` on the one pair over its step range,
+    carrying the pair's state rows from the previous range, so the rows are the bits of
+    ``run_lockstep(..., record=True)`` (tested, with a chunk that does not divide the
+    episode); memory is ``O(n_pairs * chunk_steps)`` for the trace instead of
+    ``O(n_pairs * n_steps)``.  After the iteration, :meth:`outputs` gives
+    ``(scalars, spikes_per_mu, diverged)`` as ``run_lockstep`` returns them.
+    """
+
+    def __init__(self, net, pj, pmu, pm, theta0, omega0, target, ext_torque, settle_steps,
+                 noise=None, *, chunk_steps: int, force_ref=None, mn_noise=None):
+        if isinstance(chunk_steps, bool) or not isinstance(chunk_steps, (int, np.integer)) \
+                or chunk_steps < 1:
+            raise ValueError(f"chunk_steps: expected an integer >= 1, got {chunk_steps!r}")
+        self.n_steps = int(np.shape(target)[-1])
+        self.chunk_steps = min(int(chunk_steps), max(self.n_steps, 1))
+        self._args = _prepare(net, pj, pmu, pm, theta0, omega0, target, ext_torque, settle_steps,
+                              noise, True, self.chunk_steps, 1, force_ref, mn_noise)
+        self.n_pairs = int(self._args[4].js.shape[0])
+        self._done = False
+
+    def __iter__(self):
+        plant, knet, lp, ep, st, out, nz = self._args
+        for q in range(self.n_pairs):
+            for s0 in range(0, self.n_steps, self.chunk_steps):
+                s1 = min(s0 + self.chunk_steps, self.n_steps)
+                out.trace[q] = 0.0  # rows after a divergence stay 0, as in one call
+                _run_block(q, q + 1, s0, s1, plant, knet, lp, ep, st, out, nz)
+                yield q, s0, out.trace[q, :s1 - s0]
+        self._done = True
+
+    def outputs(self):
+        """``(scalars, spikes_per_mu, diverged)`` once every chunk was handed out."""
+        if not self._done:
+            raise RuntimeError("TraceChunks.outputs: iterate over every chunk first")
+        out = self._args[5]
+        return _scalars(out), out.spikes_mu, out.diverged
