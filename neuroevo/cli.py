@@ -135,12 +135,13 @@ def cmd_replay(args) -> int:
 
 def _replay(run_dir, *, generation=None, out=None, plots=None, genome=None) -> int:
     """Replay a run folder and report it (``neuroevo replay``, and the end of ``demo``)."""
-    from neuroevo.runs.replay import replay_run
+    from neuroevo.runs.replay import STREAM_CHUNK_S, replay_run
     run_dir = pathlib.Path(run_dir)
     if not run_dir.is_dir():
         raise UserError(f"{run_dir}: no such run folder")
+    # without plots the log streams (bounded memory for long episodes, the same bytes)
     result = replay_run(str(run_dir), generation=generation, out=out, plots_dir=plots,
-                        genome_file=genome)
+                        genome_file=genome, chunk_s=None if plots else STREAM_CHUNK_S)
     if result is not None:
         desc = getattr(result, "summary", None)
         print(desc() if callable(desc) else f"replay: {getattr(result, 'path', result)}")

@@ -34,6 +34,9 @@ rank the units of a graded pool by size.
 ``replay_run(run_dir, generation=None, out=None, plots_dir=None) -> ReplayResult``
 does the whole replay of a run folder (see its docstring); the result holds the
 replayed episodes (``ReplayResult.episodes``, ``neuroevo.runs.episode.Episode``).
+With ``chunk_s`` it streams the log instead (bounded memory, the same bytes, no
+episodes kept); ``neuroevo replay`` without ``--plots`` streams with
+:data:`STREAM_CHUNK_S`.
 """
 
 from __future__ import annotations
@@ -54,6 +57,9 @@ from neuroevo.runs.champion import same_bits
 from neuroevo.runs.mcap_json import JsonMcapWriter
 
 REPLAY_FILENAME = "replay.mcap"
+#: seconds of episode per range when ``neuroevo replay`` streams its log (``replay_run``'s
+#: ``chunk_s``): 1000 plant steps of 10 ms, a trace of about 1 MB per episode
+STREAM_CHUNK_S = 10.0
 EPISODE_GAP_NS = 1_000_000_000
 
 TOPIC_JOINT = "/joint"
@@ -128,16 +134,50 @@ def write_replay_mcap(path: str | os.PathLike, traces: Sequence[Mapping[str, Any
     """Write the replay log of normalised episode traces (module docstring) to
     ``path``; returns ``{topic: number of messages}``. Non-finite values (a diverged
     episode) are written as JSON null in neuroevo channels; the drawing uses a
-    finite stand-in."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    counts = {t: 0 for t in STEP_TOPICS}
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as fh:
-        w = JsonMcapWriter(fh, chunk_size=4 << 20)
+    finite stand-in.  (:class:`ReplayLogWriter` writes the same bytes from traces
+    handed over a range of steps at a time.)"""
+    with ReplayLogWriter(path, geometry, metadata) as w:
+        for tr in traces:
+            w.write_steps(tr, 0)
+            w.end_episode()
+    return w.counts
+
+
+class ReplayLogWriter:
+    """The replay log written as the traces come: the same bytes as :func:`write_replay_mcap`.
+
+    ``ReplayLogWriter(path, geometry, metadata=None)``; then, for each episode in order,
+    ``write_steps(trace, k0)`` for consecutive step ranges of the episode (``trace`` a
+    normalised trace of ``n`` steps, :func:`neuroevo.sim.episode_trace.episode_trace`,
+    holding the episode's steps ``k0 .. k0 + n - 1``), and ``end_episode()``; then
+    ``close()`` (or use it as a context manager: the file appears, atomically, only on a
+    clean exit).  The first trace given supplies the ``"units"`` metadata and the
+    afferent names, as the first episode's does for :func:`write_replay_mcap`; a log
+    with no step written has neither.  ``counts``: ``{topic: messages}`` so far.
+    Messages are written as they come (the MCAP writer holds at most one 4 MiB chunk),
+    so memory does not grow with the episode.
+    """
+
+    def __init__(self, path: str | os.PathLike, geometry: fx.LimbGeometry,
+                 metadata: Mapping[str, str] | None = None):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.geometry = geometry
+        self.metadata = metadata
+        self.counts = {t: 0 for t in STEP_TOPICS}
+        self._tmp = self.path.with_name(self.path.name + ".tmp")
+        self._fh = open(self._tmp, "wb")
+        self._w = JsonMcapWriter(self._fh, chunk_size=4 << 20)
         if metadata:
-            w.add_metadata("replay", {str(k): str(v) for k, v in metadata.items()})
-        first = traces[0] if traces else None
+            self._w.add_metadata("replay", {str(k): str(v) for k, v in metadata.items()})
+        self._open = False
+        self._episode = 0
+        self._offset_ns = 0
+        self._n = 0          # steps of the current episode written so far
+        self._dt_ns = 0
+
+    def _channels(self, first: Mapping[str, Any] | None) -> None:
+        w = self._w
         if first is not None:
             w.add_metadata("units", _units_metadata(first))
         w.add_channel(TOPIC_JOINT, JOINT_SCHEMA)
@@ -151,64 +191,101 @@ def write_replay_mcap(path: str | os.PathLike, traces: Sequence[Mapping[str, Any
         w.add_channel(TOPIC_CONTACT, CONTACT_SCHEMA)
         w.add_channel(TOPIC_TF, fx.load_schema(fx.SCHEMA_FRAME_TRANSFORM))
         w.add_channel(TOPIC_SCENE, fx.load_schema(fx.SCHEMA_SCENE_UPDATE))
-        offset_ns = 0
-        for ep, tr in enumerate(traces):
-            n = len(tr["theta"])
-            dt_ns = int(round(tr["dt_s"] * 1e9))
-            names, types = list(tr["unit_names"]), list(tr["unit_types"])
-            muscle = [int(m) for m in tr["unit_muscle"]]
-            snames = list(tr["sensory_names"])
-            anames = list(tr["afferent_names"])
-            theta, omega, target = (_fl(tr[k]) for k in ("theta", "omega", "target"))
-            length, vel, force = (np.asarray(tr[k], np.float64) for k in ("length", "velocity", "force"))
-            qc, c0, tsec = (np.asarray(tr[k], np.float64) for k in ("q_c", "c0", "t_sec"))
-            pulses = np.asarray(tr["pulses"]).astype(int)
-            mn = np.asarray(tr["mn_spikes"]).astype(int)
-            ss = np.asarray(tr["sensory_spikes"]).astype(int)
-            cs = np.asarray(tr["command_spikes"]).astype(int)
-            cnames = list(tr["command_names"])
-            ext = _fl(tr["ext_torque"])
-            limit = np.asarray(tr["limit"]) > 0
-            aff = np.asarray(tr["afferents"], np.float64)
-            contact = np.asarray(tr["contact"], np.float64)
-            th_draw = np.asarray(tr["theta"], np.float64)
-            for k in range(n):
-                t_ns = offset_ns + (k + 1) * dt_ns
-                base = {"episode": ep, "t_s": (k + 1) * tr["dt_s"]}
-                th, tg = theta[k], target[k]
-                w.write(TOPIC_JOINT, {**base, "theta_rad": th, "omega_rad_per_s": omega[k],
-                                      "target_rad": tg,
-                                      "theta_deg": None if th is None else math.degrees(th),
-                                      "target_deg": None if tg is None else math.degrees(tg),
-                                      "ext_torque_Nm": ext[k], "limit": bool(limit[k])}, t_ns)
-                for m in range(2):
-                    w.write(TOPIC_MUSCLE[m], {**base, "muscle": m + 1, "length_m": _f(length[k, m]),
-                                              "velocity_m_per_s": _f(vel[k, m]),
-                                              "force_N": _f(force[k, m])}, t_ns)
-                w.write(TOPIC_UNITS, {**base, "names": names, "types": types, "muscle": muscle,
-                                      "q_c_gf": _fl(qc[k]), "c0_gf": _fl(c0[k]),
-                                      "t_sec_gf": _fl(tsec[k]),
-                                      "pulse": pulses[k].tolist()}, t_ns)
-                w.write(TOPIC_MN, {**base, "names": names, "count": mn[k].tolist(),
-                                   "fired": np.nonzero(mn[k])[0].tolist()}, t_ns)
-                w.write(TOPIC_SENSORY, {**base, "names": snames, "count": ss[k].tolist(),
-                                        "fired": np.nonzero(ss[k])[0].tolist()}, t_ns)
-                w.write(TOPIC_COMMAND, {**base, "names": cnames, "count": cs[k].tolist(),
-                                        "fired": np.nonzero(cs[k])[0].tolist()}, t_ns)
-                w.write(TOPIC_AFFERENTS, {**base, **dict(zip(anames, _fl(aff[k])))}, t_ns)
-                w.write(TOPIC_CONTACT, {**base, "force_N": _f(contact[k]),
-                                        "in_contact": bool(contact[k] > 0.0)}, t_ns)
-                w.write(TOPIC_TF, fx.limb_transform(th_draw[k], t_ns), t_ns)
-                w.write(TOPIC_SCENE, fx.limb_scene(geometry, th_draw[k], (force[k, 0], force[k, 1]),
-                                                   contact[k], t_ns), t_ns)
-            for t in STEP_TOPICS:
-                counts[t] += n
-            offset_ns += n * dt_ns + EPISODE_GAP_NS
-        w.finish()
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
-    return counts
+        self._open = True
+
+    def write_steps(self, tr: Mapping[str, Any], k0: int) -> None:
+        """Write steps ``k0 .. k0 + n - 1`` of the current episode from trace ``tr`` (``n``
+        steps); ``k0`` must be the number of its steps written so far."""
+        if k0 != self._n:
+            raise ValueError(f"k0: expected {self._n} (the steps of episode {self._episode} "
+                             f"written so far), got {k0}")
+        if not self._open:
+            self._channels(tr)
+        w, ep, offset_ns = self._w, self._episode, self._offset_ns
+        n = len(tr["theta"])
+        dt_ns = int(round(tr["dt_s"] * 1e9))
+        self._dt_ns = dt_ns
+        names, types = list(tr["unit_names"]), list(tr["unit_types"])
+        muscle = [int(m) for m in tr["unit_muscle"]]
+        snames = list(tr["sensory_names"])
+        anames = list(tr["afferent_names"])
+        theta, omega, target = (_fl(tr[key]) for key in ("theta", "omega", "target"))
+        length, vel, force = (np.asarray(tr[key], np.float64) for key in ("length", "velocity", "force"))
+        qc, c0, tsec = (np.asarray(tr[key], np.float64) for key in ("q_c", "c0", "t_sec"))
+        pulses = np.asarray(tr["pulses"]).astype(int)
+        mn = np.asarray(tr["mn_spikes"]).astype(int)
+        ss = np.asarray(tr["sensory_spikes"]).astype(int)
+        cs = np.asarray(tr["command_spikes"]).astype(int)
+        cnames = list(tr["command_names"])
+        ext = _fl(tr["ext_torque"])
+        limit = np.asarray(tr["limit"]) > 0
+        aff = np.asarray(tr["afferents"], np.float64)
+        contact = np.asarray(tr["contact"], np.float64)
+        th_draw = np.asarray(tr["theta"], np.float64)
+        geometry = self.geometry
+        for i in range(n):
+            k = k0 + i
+            t_ns = offset_ns + (k + 1) * dt_ns
+            base = {"episode": ep, "t_s": (k + 1) * tr["dt_s"]}
+            th, tg = theta[i], target[i]
+            w.write(TOPIC_JOINT, {**base, "theta_rad": th, "omega_rad_per_s": omega[i],
+                                  "target_rad": tg,
+                                  "theta_deg": None if th is None else math.degrees(th),
+                                  "target_deg": None if tg is None else math.degrees(tg),
+                                  "ext_torque_Nm": ext[i], "limit": bool(limit[i])}, t_ns)
+            for m in range(2):
+                w.write(TOPIC_MUSCLE[m], {**base, "muscle": m + 1, "length_m": _f(length[i, m]),
+                                          "velocity_m_per_s": _f(vel[i, m]),
+                                          "force_N": _f(force[i, m])}, t_ns)
+            w.write(TOPIC_UNITS, {**base, "names": names, "types": types, "muscle": muscle,
+                                  "q_c_gf": _fl(qc[i]), "c0_gf": _fl(c0[i]),
+                                  "t_sec_gf": _fl(tsec[i]),
+                                  "pulse": pulses[i].tolist()}, t_ns)
+            w.write(TOPIC_MN, {**base, "names": names, "count": mn[i].tolist(),
+                               "fired": np.nonzero(mn[i])[0].tolist()}, t_ns)
+            w.write(TOPIC_SENSORY, {**base, "names": snames, "count": ss[i].tolist(),
+                                    "fired": np.nonzero(ss[i])[0].tolist()}, t_ns)
+            w.write(TOPIC_COMMAND, {**base, "names": cnames, "count": cs[i].tolist(),
+                                    "fired": np.nonzero(cs[i])[0].tolist()}, t_ns)
+            w.write(TOPIC_AFFERENTS, {**base, **dict(zip(anames, _fl(aff[i])))}, t_ns)
+            w.write(TOPIC_CONTACT, {**base, "force_N": _f(contact[i]),
+                                    "in_contact": bool(contact[i] > 0.0)}, t_ns)
+            w.write(TOPIC_TF, fx.limb_transform(th_draw[i], t_ns), t_ns)
+            w.write(TOPIC_SCENE, fx.limb_scene(geometry, th_draw[i], (force[i, 0], force[i, 1]),
+                                               contact[i], t_ns), t_ns)
+        for t in STEP_TOPICS:
+            self.counts[t] += n
+        self._n += n
+
+    def end_episode(self) -> None:
+        """The current episode is complete; the next ``write_steps`` starts the next one."""
+        self._offset_ns += self._n * self._dt_ns + EPISODE_GAP_NS
+        self._episode += 1
+        self._n = 0
+
+    def close(self) -> None:
+        """Finish the file and move it into place (atomically)."""
+        if not self._open:
+            self._channels(None)
+        self._w.finish()
+        self._fh.flush()
+        os.fsync(self._fh.fileno())
+        self._fh.close()
+        os.replace(self._tmp, self.path)
+
+    def abort(self) -> None:
+        """Drop the partial file (the target path is left as it was)."""
+        self._fh.close()
+        self._tmp.unlink(missing_ok=True)
+
+    def __enter__(self) -> "ReplayLogWriter":
+        return self
+
+    def __exit__(self, exc_type, *exc) -> None:
+        if exc_type is None:
+            self.close()
+        else:
+            self.abort()
 
 
 # ---------------------------------------------------------------------------
@@ -344,7 +421,8 @@ def genome_from_file(path: str | os.PathLike, encoding: Any) -> np.ndarray:
 def replay_run(run_dir: str | os.PathLike, generation: int | None = None,
                out: str | os.PathLike | None = None, plots_dir: str | os.PathLike | None = None,
                *, traced_evaluator=None, genome_file: str | os.PathLike | None = None,
-               genes: np.ndarray | None = None, write_log: bool = True) -> ReplayResult:
+               genes: np.ndarray | None = None, write_log: bool = True,
+               chunk_s: float | None = None) -> ReplayResult:
     """Re-simulate a run's best genome, write its replay log (and plots), return what it replayed.
 
     ``generation`` None replays the run's champion (``neuroevo.runs.champion``: the
@@ -365,6 +443,15 @@ def replay_run(run_dir: str | os.PathLike, generation: int | None = None,
     individual 0; no logged fitness to compare (``matches`` None). Bad input (not a
     run folder, no run log, unknown generation) raises ``UserError``.
     ``ReplayResult.episodes``: the replayed episodes (:class:`neuroevo.runs.episode.Episode`).
+
+    ``chunk_s`` (seconds of episode, > 0; None, the default: off): stream the log
+    instead of holding the whole trace: the genome is scored by ``evaluate`` without a
+    trace, then re-simulated ``chunk_s`` seconds at a time
+    (:func:`neuroevo.sim.trace_stream.trace_stream`, the same bits), each range's messages
+    written (:class:`ReplayLogWriter`) before the next is computed, so memory does not
+    grow with the episode; the file is byte-identical to the one-shot replay's (tested).
+    It needs the log and no plots (else the one-shot replay runs), and keeps no episodes
+    (``ReplayResult.episodes`` empty).
     """
     from neuroevo.analysis.recruitment import unit_sizes
     from neuroevo.backends import built_objects, spec_from_config
@@ -413,10 +500,22 @@ def replay_run(run_dir: str | os.PathLike, generation: int | None = None,
         if sha != best["genes_sha256"]:
             raise UserError(f"{log_path}: generation {gen}: the logged genes do not match their sha256")
 
-    evaluate_fn = traced_evaluator or default_traced_evaluator
-    metrics, trace = evaluate_fn(spec, genes2d, gen, index)
-    if trace is None:
-        raise RuntimeError("the evaluator returned no trace for the replayed individual")
+    if chunk_s is not None and not (isinstance(chunk_s, (int, float)) and math.isfinite(chunk_s)
+                                    and chunk_s > 0):
+        raise UserError(f"chunk_s: expected a number of seconds > 0, got {chunk_s!r}")
+    stream = chunk_s is not None and traced_evaluator is None and write_log and plots_dir is None
+    if stream:
+        from neuroevo.backends import built_objects
+        from neuroevo.sim.evaluate import evaluate
+
+        s_encoding, s_task, s_plant = built_objects(spec)
+        metrics = evaluate(genes2d, s_encoding, s_task, s_plant, spec.seed, gen, index_offset=index)
+        trace = None
+    else:
+        evaluate_fn = traced_evaluator or default_traced_evaluator
+        metrics, trace = evaluate_fn(spec, genes2d, gen, index)
+        if trace is None:
+            raise RuntimeError("the evaluator returned no trace for the replayed individual")
     scores = score_metrics(metrics, cfg.fitness, 1)
     replayed = float(scores.score[0]) if cfg.fitness.mode == "weighted" else scores.fit[0].tolist()
     logged = best["fitness"]
@@ -435,16 +534,20 @@ def replay_run(run_dir: str | os.PathLike, generation: int | None = None,
     if episodes.plant_overrides:
         plant_params = type(plant_params).from_dict({**plant_params.to_dict(),
                                                      **episodes.plant_overrides})
-    ind = _individual_trace(trace)
-    traces = [episode_trace(ind, e, params=plant_params, dt_s=episodes.dt,
-                            target=None if _has(ind, "target") else episodes.target[e])
-              for e in range(episodes.n_episodes)]
-    size, fmax = unit_sizes(plant_params)
-    terms = {t: float(scores.terms[0, k]) for k, t in enumerate(FITNESS_TERMS)}
-    hold = (float(task.settle_s), float(task.duration_s)) if hasattr(task, "settle_s") else None
-    eps = [Episode.from_trace(tr, unit_size_c0_gf=size, muscle_f_max_N=fmax, fitness_terms=terms,
-                              fitness=replayed, hold_window_s=hold, episode=e, generation=gen,
-                              index=index) for e, tr in enumerate(traces)]
+    traces: list = []
+    eps: list = []
+    if not stream:
+        ind = _individual_trace(trace)
+        traces = [episode_trace(ind, e, params=plant_params, dt_s=episodes.dt,
+                                target=None if _has(ind, "target") else episodes.target[e])
+                  for e in range(episodes.n_episodes)]
+        size, fmax = unit_sizes(plant_params)
+        terms = {t: float(scores.terms[0, k]) for k, t in enumerate(FITNESS_TERMS)}
+        hold = (float(task.settle_s), float(task.duration_s)) if hasattr(task, "settle_s") else None
+        eps = [Episode.from_trace(tr, unit_size_c0_gf=size, muscle_f_max_N=fmax,
+                                  fitness_terms=terms, fitness=replayed, hold_window_s=hold,
+                                  episode=e, generation=gen, index=index)
+               for e, tr in enumerate(traces)]
     out_path, counts = None, {}
     if write_log:
         out_path = Path(out) if out is not None else run_dir / REPLAY_FILENAME
@@ -452,9 +555,14 @@ def replay_run(run_dir: str | os.PathLike, generation: int | None = None,
                 "fitness": repr(replayed), "logged_fitness": repr(logged), "matches": matches,
                 "genes_sha256": sha, "seed": spec.seed, "task": task.name,
                 "episodes": episodes.n_episodes, "dt_s": repr(episodes.dt)}
+        geometry = fx.LimbGeometry.from_params(plant_params)
         try:
-            counts = write_replay_mcap(out_path, traces, fx.LimbGeometry.from_params(plant_params),
-                                       meta)
+            if stream:
+                counts = _stream_replay(out_path, geometry, meta, metrics, genes2d, s_encoding,
+                                        s_task, s_plant, spec.seed, gen, index, float(chunk_s),
+                                        plant_params, episodes.dt)
+            else:
+                counts = write_replay_mcap(out_path, traces, geometry, meta)
         except OSError as exc:
             raise UserError(f"{out_path}: cannot write the replay log ({exc.strerror})") from None
     plots: list = []
@@ -468,6 +576,28 @@ def replay_run(run_dir: str | os.PathLike, generation: int | None = None,
                         logged_fitness=logged, matches=matches, genes_sha256=sha,
                         n_episodes=episodes.n_episodes, n_steps=episodes.n_steps,
                         counts=counts, plots=plots, note=note, episodes=eps)
+
+
+def _stream_replay(out_path, geometry, meta, metrics, genes2d, encoding, task, plant, seed, gen,
+                   index, chunk_s, plant_params, dt) -> dict:
+    """Write the replay log of ``genes2d`` ``chunk_s`` seconds of episode at a time
+    (``replay_run``'s ``chunk_s``); check that the chunked run scores as ``metrics``."""
+    from neuroevo.sim.episode_trace import episode_trace
+    from neuroevo.sim.trace_stream import trace_stream
+
+    chunk_steps = max(1, int(round(chunk_s / float(dt))))
+    ts = trace_stream(genes2d, encoding, task, plant, seed, gen, index_offset=index,
+                      chunk_steps=chunk_steps)
+    with ReplayLogWriter(out_path, geometry, meta) as w:
+        current = 0
+        for e, k0, tr in ts:
+            while current < e:
+                w.end_episode()
+                current += 1
+            w.write_steps(episode_trace(tr, 0, params=plant_params, dt_s=dt), k0)
+        if not ts.metrics().equal(metrics):  # pragma: no cover - would be a kernel bug
+            raise RuntimeError("the chunked traced run differs from the evaluation")
+    return w.counts
 
 
 def _has(src: Any, key: str) -> bool:
