@@ -39,14 +39,18 @@ def source_hash() -> str:
 
     Every file of ``core``, ``plant`` and ``genomes`` (their module constants
     are frozen into the machine code), and the ``neuroevo`` modules that
-    define kernels (those whose text contains ``njit``), subpackages
+    define kernels (those whose text contains ``njit`` or ``core.jit``: the
+    lockstep kernel's modules use ``law``/``law_inline`` only), subpackages
     included; editing the CLI or the plots does not invalidate the cache.
     """
     h = hashlib.sha256()
     for pkg in _PACKAGES:
         for path in sorted((_ROOT / pkg).rglob("*.py")):
             text = path.read_bytes()
-            if pkg == "neuroevo" and b"njit" not in text:
+            # a kernel module may build its kernels with core.jit's decorators only
+            # (law, law_inline: no "njit" in its text), and its functions inlined into
+            # another file's kernel are not in numba's own per-file staleness check
+            if pkg == "neuroevo" and b"njit" not in text and b"core.jit" not in text:
                 continue
             h.update(f"{path.relative_to(_ROOT).as_posix()}\0".encode())
             h.update(text)
