@@ -7,8 +7,11 @@ any kernel change.  The regression table runs the direct encoding on the seed po
 only, so this file freezes a small evaluation of the studies' kind: the sha256 of
 every metric array of 6 random genomes (gains 1, so that the motoneurons take part).
 Frozen from main at 864b1d5 (the kernels as at 8cf8a3c) (before the chunked kernel, issue 22 of session 3) by
-running this file's ``_digest`` there; a change of bits anywhere in the lockstep or
-pair kernel, the plant, the encoders or the noise makes it fail.
+running this file's ``_digest`` there.  It holds the metrics' bits, not the state's:
+three one-ulp breaks tried in session 3 left these digests unchanged (the LIF sum's two
+synaptic terms swapped, the same sum re-associated, and ``D = TL * (1 / Ij)`` for
+``TL / Ij`` in plant.step), so a change that moves the state by an ulp without moving a
+metric bit passes; why the plant break passes was not found before the session ended.
 """
 
 import hashlib
