@@ -31,6 +31,10 @@
 #   size-ordered common drive is pinned by tests (hand-built beta > 0 genomes).
 # Budget: <= 60 min on 2 cores (issue 21); the measured time is written below after the
 #   run, in a separate commit.
+# Took (added after the run, with the results; nothing above changed): 75 min wall
+#   (4497 s, 2 Dask workers) on a 2-core AMD EPYC shared with four other sessions' test
+#   runs (load average 6-12); its last round, at load 4, took 81-83 s a run, so about
+#   25 min for the 32 runs on a quiet machine (estimated, not measured: benchmarks/README.md).
 name: precision
 description: Size order under precision over force levels 2-20 %, graded pools, free vs sized common drive.
 base: bases/levels_graded.yaml
