@@ -14,7 +14,8 @@ level):
   ``rate_mean_Hz``: the mean of ``n_u / T`` over the active units (None without any);
   ``rate_peak_Hz``: the highest ``n_u / T`` of the muscle's units;
   ``switches_per_s``: ``recruitment_metrics``' rotation measure with the window as its
-  hold window (on/off switches per unit per second between consecutive window steps).
+  hold window (on/off switches per unit per second between consecutive window steps),
+  and ``substitutions_per_s`` the same way (one unit off while another comes on).
 
 Each figure is computed per episode and averaged over the episodes that define it
 (:func:`level_metrics`).  Levels are named by their percent
@@ -97,7 +98,8 @@ def episode_level_metrics(trace: dict, window: dict, levels: Sequence[float], c0
                 "active_units": int(act.sum()),
                 "rate_mean_Hz": float(rates[act].mean()) if act.any() else None,
                 "rate_peak_Hz": float(rates.max()) if idx.size else None,
-                "switches_per_s": rot[f"muscle{m}"]["switches_per_s"]}
+                "switches_per_s": rot[f"muscle{m}"]["switches_per_s"],
+                "substitutions_per_s": rot[f"muscle{m}"]["substitutions_per_s"]}
         out[name] = d
     return out
 
@@ -127,7 +129,8 @@ def level_metrics(traces: Sequence[dict], task, seed: int, generation: int, plan
         eps = [p[name] for p in per]
         d: dict[str, Any] = {"level": eps[0]["level"], "error": _mean(e["error"] for e in eps)}
         for m in ("muscle1", "muscle2"):
-            keys = ("active_units", "rate_mean_Hz", "rate_peak_Hz", "switches_per_s")
+            keys = ("active_units", "rate_mean_Hz", "rate_peak_Hz", "switches_per_s",
+                    "substitutions_per_s")
             d[m] = {k: _mean((e[m] or {}).get(k) for e in eps) for k in keys}
         out[name] = d
     return {"levels": out, "n_episodes": len(traces)}

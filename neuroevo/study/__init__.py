@@ -7,7 +7,12 @@
   locally or several at once on Dask;
 - :mod:`neuroevo.study.report`: medians with bootstrap CIs, Wilcoxon, Mann-Whitney U
   (Holm), Wilson shares; study.json / .csv / .md and plots;
-- :mod:`neuroevo.study.stats`: the statistics, NaN-safe.
+- :mod:`neuroevo.study.stats`: the statistics, NaN-safe;
+- :mod:`neuroevo.study.columns`: the per-run columns a study will produce (known before
+  it runs) and each run's values; :mod:`neuroevo.study.predictions`: the verdicts of a
+  registered ``predictions:`` block;
+- :mod:`neuroevo.study.results`: champions and condition configs beside the report;
+  :mod:`neuroevo.study.replay`: ``neuroevo study replay`` from those alone.
 - :mod:`neuroevo.study.worker_preload`: what the Dask workers of a study import once, in
   the forkserver they are forked from;
 - :mod:`neuroevo.study.folder`: a study folder's layout and rows, and :func:`load`

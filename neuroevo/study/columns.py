@@ -22,7 +22,7 @@ Columns (``docs/reference/recruitment_keys.md`` defines each figure):
   ``common_drive`` with ``order: sized``; with the ``levels`` task, per level ``L``
   (named by its percent, :func:`level_name`): ``task_level<L>_error`` and per muscle
   ``task_<muscle>_level<L>_<k>`` for ``active_units``, ``rate_mean_Hz``,
-  ``rate_peak_Hz``, ``switches_per_s`` (``neuroevo.analysis.levels``).
+  ``rate_peak_Hz``, ``switches_per_s``, ``substitutions_per_s`` (``neuroevo.analysis.levels``).
 """
 from __future__ import annotations
 
@@ -38,7 +38,8 @@ PARTS = ("probe", "task")
 #: the per-muscle order figures appended in issue 21
 ORDER_KEYS = ("tau_b", "tau_b_null_975", "recruitment_range")
 #: the per-level, per-muscle figures of the levels task
-LEVEL_UNIT_KEYS = ("active_units", "rate_mean_Hz", "rate_peak_Hz", "switches_per_s")
+LEVEL_UNIT_KEYS = ("active_units", "rate_mean_Hz", "rate_peak_Hz", "switches_per_s",
+                   "substitutions_per_s")
 #: the per-run figures of Dideriksen's test (``perm_<k>``)
 PERM_KEYS = ("p", "beats", "original_cost", "random_cost_median", "random_delta_median",
              "size_order_cost", "size_order_delta")

@@ -52,6 +52,10 @@ the same for generation 0's best genome, the guard that order is not built in
 Every figure that cannot be computed (too few seeds, undefined metrics) is
 ``null``.
 
+With a ``predictions`` block in the study file the report also has
+``"predictions"``: the block's verdicts (``neuroevo.study.predictions.verdicts``),
+first in ``study.md``.  ``study.csv``'s columns are ``neuroevo.study.columns``'.
+
 Files: ``study.json``; ``study.csv`` (one row per run); ``study.md`` (the
 tables); the plots (:mod:`neuroevo.study.plots`): ``plots/rho_by_condition.png``,
 ``plots/cost_by_condition.png``, ``plots/rho_over_generations.png`` (median over

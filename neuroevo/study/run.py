@@ -12,7 +12,11 @@ A study folder ``DIR``::
                             final best (:func:`permutation_summary`)
     baselines/<name>.json   the baseline genomes, analysis/baselines/<name>.json their metrics
     timings.json            wall times of each `study run` / `study resume` (not results)
-    study.json, study.csv, study.md, plots/   the report (``neuroevo.study.report``)
+    study.json, study.csv, study.md, plots/   the report (``neuroevo.study.report``;
+                            with a ``predictions`` block, its verdicts)
+    champions/<condition>-s<seed>.json, conditions/<condition>.yaml   each run's champion
+                            and each condition's config (``neuroevo.study.results``):
+                            ``neuroevo study replay`` needs nothing else
 
 :func:`run_study` validates the study (every condition, before anything runs),
 writes ``study.resolved.json``, then runs what is missing: a run folder
@@ -210,10 +214,13 @@ def _check_unchanged(rs: ResolvedStudy, h: str, warn: Callable[[str], None]) -> 
     except UserError as exc:
         raise UserError(f"study resume refused: the study file {rs.path} changed and no longer "
                         f"validates ({exc})") from None
+    if now.study.predictions != rs.study.predictions:
+        warn("warning: the study file's predictions block differs from the one the study "
+             "started with; the report keeps the registered (stored) block")
     if study_hash(now) == h:
         return
     old, new = rs.to_dict(), now.to_dict()
-    skip = ("name", "description")
+    skip = ("name", "description", "predictions")     # predictions: warned above
     mine = json_diff({k: v for k, v in old["study"].items() if k not in skip},
                      {k: v for k, v in new["study"].items() if k not in skip})
     if old.get("base_data") is not None:

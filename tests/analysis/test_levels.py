@@ -51,6 +51,11 @@ def test_per_level_figures_by_hand():
     assert lo["muscle1"]["switches_per_s"] == pytest.approx(11.25)
     assert hi["muscle1"]["switches_per_s"] == pytest.approx(6.25)
     assert lo["muscle2"]["switches_per_s"] == 0.0
+    # substitutions (an off switch with another unit's on switch within 5 steps): level
+    # 0.1: u0 off at 11 ~ u1 on at 15, u1 off at 16 ~ u0 on at 20 -> 2 / 0.4 s = 5;
+    # level 0.2: u1's on switches 70, 80 are far from u0's only off switch (99) -> 0
+    assert lo["muscle1"]["substitutions_per_s"] == pytest.approx(5.0)
+    assert hi["muscle1"]["substitutions_per_s"] == 0.0
 
 
 def test_a_level_without_scored_steps():

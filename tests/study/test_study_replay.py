@@ -238,3 +238,43 @@ def test_study_replay_of_a_folder_without_results(tmp_path, capsys):
     rc = main(["study", "replay", str(tmp_path / "empty"), "--condition", "a", "--seed", "1",
                "--out", str(tmp_path / "x.mcap")])
     assert rc == 2 and "not a study's results folder" in capsys.readouterr().err
+
+
+def test_probe_replay_measures_what_analyze_measures(study, tmp_path):
+    """``--probe ramp``: the log re-measured gives analyze_genome's probe figures of the
+    champion (the probe's seed and windows)."""
+    from neuroevo.analysis.analyze import analyze_genome
+    from neuroevo.study.replay import replay_champion, replay_columns
+    from neuroevo.study.results import condition_config
+    from genomes.io import load_genome
+    _, res = study
+    r = replay_champion(res, "a", 2, out=tmp_path / "p.mcap", probe="ramp")
+    assert r["matches"] is None and r["probe"] == "ramp"
+    got = replay_columns(tmp_path / "p.mcap", res, "a", 2, probe="ramp")
+    ana = analyze_genome(condition_config(res, "a", 2),
+                         load_genome(res / "champions" / "a-s2.json").genes, probe="ramp")
+    for m in ("muscle1", "muscle2"):
+        for k in ("rho", "tau_b", "concordance", "switches_per_s", "force_cv"):
+            v = ana["probe"][m][k]
+            if v is None:
+                assert f"probe_{m}_{k}" not in got
+            else:
+                assert got[f"probe_{m}_{k}"] == v, (m, k)
+
+
+def test_resume_keeps_the_registered_predictions(study):
+    """A predictions block edited after the study started: resume warns and the report
+    keeps the stored (registered) block."""
+    from neuroevo.study.run import resume_study
+    out, _ = study
+    p = out.parent / "study.yaml"
+    text = p.read_text()
+    try:
+        p.write_text(text.replace("sesoi: 0.05", "sesoi: 0.5"))
+        said = []
+        resume_study(out, progress=False, threads=1, warn=said.append)
+        assert any("predictions block differs" in w for w in said), said
+        sec = json.loads((out / "study.json").read_text())["predictions"]
+        assert sec["hypotheses"][1]["sesoi"] == 0.05
+    finally:
+        p.write_text(text)
