@@ -237,7 +237,8 @@ def markdown(sec: dict) -> list[str]:
         lo, hi = h["ci95"]
         side = {"greater": ">", "less": "<", "two-sided": "!="}[h["direction"]]
         what = (f"{h['test']} ({side} {h['reference_point']:g}, sesoi {h['sesoi']:g})")
-        L.append(f"| {h['id']} | {h['theory']} | {h['statistic']} | {what} "
+        theory = h["theory"].replace("|", "\\|")
+        L.append(f"| {h['id']} | {theory} | {h['statistic']} | {what} "
                  f"| {' - '.join(h['conditions'])} | {_n(h['n'])} ({_n(h['n_dropped'])}) "
                  f"| {_fmt(h['estimate'])} [{_fmt(lo)}, {_fmt(hi)}] "
                  f"| {_p(h['p'])} | {_p(h['p_corrected'])} "
