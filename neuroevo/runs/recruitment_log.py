@@ -32,6 +32,7 @@ results: it reads the genes and evaluates on its own.
 from __future__ import annotations
 
 import os
+import sys
 import time
 import math
 from typing import Any, Mapping, Sequence
@@ -39,7 +40,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from neuroevo.sim.probes import PROBE_SEED, PROBES, resolve_probe
-from neuroevo.analysis.recruitment import recruitment_metrics, unit_sizes
+from neuroevo.metrics.recruitment import recruitment_metrics, unit_sizes
 from neuroevo.evolution.loop import genome_sha256
 
 __all__ = ["GenerationRecruitment", "mode_from_env", "ENV_VAR", "traced_episodes", "recruitment_of_best",
@@ -271,7 +272,6 @@ def recruitment_of_best(spec, genes: np.ndarray, generation: int, index: int) ->
     when switched off (:data:`ENV_VAR`).  One :class:`GenerationRecruitment` per
     spec and mode.  A failure is reported once on stderr and switches the
     measurement off for the rest of the run (the run itself goes on)."""
-    import sys
 
     mode = mode_from_env()
     if mode == "off":

@@ -48,7 +48,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from neuroevo.view import foxglove as fx
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.evolution.loop import genome_sha256
 from neuroevo.runs.champion import same_bits
 from neuroevo.runs.mcap_json import JsonMcapWriter
@@ -366,7 +366,7 @@ def replay_run(run_dir: str | os.PathLike, generation: int | None = None,
     run folder, no run log, unknown generation) raises ``UserError``.
     ``ReplayResult.episodes``: the replayed episodes (:class:`neuroevo.runs.episode.Episode`).
     """
-    from neuroevo.analysis.recruitment import unit_sizes
+    from neuroevo.metrics.recruitment import unit_sizes
     from neuroevo.backends import built_objects, spec_from_config
     from neuroevo.config import FITNESS_TERMS
     from neuroevo.evolution.fitness import score_metrics

@@ -22,7 +22,7 @@ from typing import Optional
 
 import numpy as np
 
-from core.errors import UserError
+from neuroevo.errors import UserError
 
 __all__ = ["replay_champion", "read_replay_traces", "replay_columns"]
 

@@ -11,7 +11,7 @@ import pytest
 
 import genomes
 import neuroevo
-from core.errors import UserError
+from neuroevo.errors import UserError
 from neuroevo.config import config_hash, load_experiment
 from neuroevo.sim.closed_loop import run_closed_loop
 from neuroevo.sim.evaluate import task_plant
