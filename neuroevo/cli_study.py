@@ -98,9 +98,31 @@ def cmd_resume(args) -> int:
     return 0
 
 
+def _report_results(d: pathlib.Path, as_json: bool) -> int:
+    """``study report`` on a committed results folder (study.json, study.csv, no runs): the
+    registered verdicts recomputed from study.csv; exit 1 if they differ from study.json's."""
+    from neuroevo.study.predictions import summary_lines, verdicts_of_results
+    sec = verdicts_of_results(d)
+    stored = json.loads((d / "study.json").read_text(encoding="utf-8"))["predictions"]
+    same = ([(h["id"], h["verdict"], h["p_corrected"]) for h in sec["hypotheses"]]
+            == [(h["id"], h["verdict"], h["p_corrected"]) for h in stored["hypotheses"]])
+    if as_json:
+        print(json.dumps({"predictions": sec, "same_as_study_json": same}, sort_keys=False))
+    else:
+        print(f"{d}: registered hypotheses, recomputed from study.csv "
+              f"({'the same as' if same else 'DIFFERENT FROM'} study.json's):")
+        for line in summary_lines(sec):
+            print(line)
+    return 0 if same else 1
+
+
 def cmd_report(args) -> int:
     from neuroevo.study.report import write_report
     from neuroevo.study.run import load_resolved, run_side_jobs
+    d = pathlib.Path(args.dir)
+    if not (d / "study.resolved.json").is_file() and (d / "study.json").is_file() \
+            and (d / "study.csv").is_file():
+        return _report_results(d, args.json)
     rs, _ = load_resolved(args.dir)
     run_side_jobs(args.dir, rs)          # baselines, random sample: each once, if missing
     rep = write_report(args.dir, plots=not args.no_plots)

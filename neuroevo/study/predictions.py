@@ -29,16 +29,21 @@ marked ``"complete": false``.
 """
 from __future__ import annotations
 
+import csv
 import hashlib
 import json
 import math
+import pathlib
 import warnings
 from typing import Optional
 
 import numpy as np
 
+from neuroevo.errors import UserError
+
 from neuroevo.study import stats as st
 from neuroevo.study.columns import column_values
+from neuroevo.study.schema import PredictionsConfig
 
 __all__ = ["verdicts", "adjust", "hodges_lehmann", "bootstrap_ci", "verdict_of",
            "MIN_N", "N_RESAMPLES", "SUPPORTED", "NOT_SUPPORTED", "INCONCLUSIVE"]
@@ -139,9 +144,9 @@ def verdict_of(p_corr: Optional[float], alpha: float, estimate: Optional[float],
     return NOT_SUPPORTED if excluded else INCONCLUSIVE
 
 
-def _one(h, by: dict, seed: int) -> dict:
+def _one(h, by: dict, seed: int, values=column_values) -> dict:
     conds = list(h.conditions) if h.test == "mannwhitney" else [h.condition]
-    raw = [column_values(by.get(c, []), h.statistic) for c in conds]
+    raw = [values(by.get(c, []), h.statistic) for c in conds]
     samples = [st.clean(v) for v in raw]
     n = [int(s.size) for s in samples]
     dropped = [len(v) - k for v, k in zip(raw, n)]
@@ -182,14 +187,18 @@ def registered_sha256(pred) -> str:
     return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()
 
 
-def verdicts(pred, rows: list, conditions: list, missing: list) -> dict:
+def verdicts(pred, rows: list, conditions: list, missing: list, values=column_values) -> dict:
     """The ``predictions`` section of ``study.json``: the block's settings and, per
     hypothesis (in the block's order), ``id``, ``theory``, ``statement``,
     ``statistic``, ``test``, ``conditions``, ``n``, ``n_dropped``, ``estimate``,
-    ``ci95``, ``p`` (raw), ``p_corrected``, ``verdict`` and ``complete``."""
+    ``ci95``, ``p`` (raw), ``p_corrected``, ``verdict`` and ``complete``.
+
+    ``values(rows, column)``: the values of a column over rows (default: the analysed runs
+    of a study folder, :func:`neuroevo.study.columns.column_values`; :func:`table_values`
+    for the rows of a committed ``study.csv``)."""
     by = {c: [r for r in rows if r["condition"] == c] for c in conditions}
     seed = int(pred.bootstrap_seed)
-    hyps = [_one(h, by, seed) for h in pred.hypotheses]
+    hyps = [_one(h, by, seed, values) for h in pred.hypotheses]
     corr = adjust([h["p"] for h in hyps], pred.correction)
     complete = not missing
     for h, q, hc in zip(hyps, corr, pred.hypotheses):
@@ -261,3 +270,53 @@ def summary_lines(sec: dict) -> list[str]:
                    f"{_fmt(h['p_corrected'])}: {h['verdict'].upper()}"
                    + ("" if h["complete"] else " (incomplete)"))
     return out
+
+
+def table_values(rows: list, column: str) -> list:
+    """The values of ``column`` over rows of a ``study.csv`` read as strings (``csv.DictReader``):
+    floats, ``None`` where empty or absent."""
+    out = []
+    for r in rows:
+        v = r.get(column)
+        out.append(None if v in (None, "", "None", "nan") else float(v))
+    return out
+
+
+def predictions_of_section(sec: dict):
+    """The registered block (:class:`neuroevo.study.schema.PredictionsConfig`) rebuilt from a
+    ``study.json`` ``predictions`` section; its ``registered_sha256`` must match, else
+    ``UserError`` (the section was not written from the block it names)."""
+    keys = ("id", "theory", "statement", "statistic", "test", "value", "p0", "direction", "sesoi")
+    hyps = []
+    for h in sec["hypotheses"]:
+        d = {k: h[k] for k in keys if h.get(k) is not None}
+        if h["test"] == "mannwhitney":
+            d["conditions"] = list(h["conditions"])
+        else:
+            d["condition"] = h["conditions"][0]
+        hyps.append(d)
+    pred = PredictionsConfig.model_validate({
+        "seeds": sec["seeds_registered"], "alpha": sec["alpha"], "correction": sec["correction"],
+        "bootstrap_seed": sec["bootstrap_seed"], "hypotheses": hyps})
+    if registered_sha256(pred) != sec["registered_sha256"]:
+        raise UserError("study.json: predictions: the section does not rebuild the block it was "
+                        f"registered as (sha256 {sec['registered_sha256'][:16]}...)")
+    return pred
+
+
+def verdicts_of_results(results_dir) -> dict:
+    """The ``predictions`` section recomputed from a committed results folder alone
+    (``study.json``'s registered block and the rows of ``study.csv``; no run folders)."""
+    d = pathlib.Path(results_dir)
+    try:
+        rep = json.loads((d / "study.json").read_text(encoding="utf-8"))
+        with open(d / "study.csv", newline="", encoding="utf-8") as fh:
+            rows = list(csv.DictReader(fh))
+    except (OSError, ValueError) as exc:
+        raise UserError(f"{d}: not a study results folder (study.json and study.csv): {exc}") from None
+    sec = rep.get("predictions")
+    if not sec:
+        raise UserError(f"{d}/study.json: no registered predictions to give verdicts for")
+    pred = predictions_of_section(sec)
+    conditions = list(rep.get("conditions") or sorted({r["condition"] for r in rows}))
+    return verdicts(pred, rows, conditions, list(rep.get("missing") or []), values=table_values)
