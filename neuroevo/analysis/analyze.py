@@ -52,7 +52,8 @@ from neuroevo.sim.probes import PROBE_SEED, PROBES, resolve_probe
 
 __all__ = ["PROBES", "FORMAT", "VERSION", "SUMMARY_KEYS", "analyze_genome", "analyze_run",
            "resolve_probe", "motoneuron_gene_index", "permute_motoneurons", "aggregate_episodes",
-           "summary_text", "genome_for_run", "traced_population", "episode_metrics", "as_window"]
+           "summary_text", "genome_for_run", "traced_population", "episode_metrics", "as_window",
+           "fitness_scores"]
 
 FORMAT = "neuroevo-analysis"
 VERSION = 1
@@ -144,7 +145,10 @@ def traced_population(genes2d, encoding, task, plant_params, seed, generation, i
     return m, out
 
 
-def _scores(metrics, fitness, n):
+def fitness_scores(metrics, fitness, n):
+    """``(score, fit, terms, diverged)`` of ``n`` individuals' ``metrics`` under the
+    experiment's ``fitness`` config: lists of the weighted cost (or the objective vector),
+    each individual's fitness terms ``{term: value}`` and 0/1 divergence flags."""
     from neuroevo.config import FITNESS_TERMS
     from neuroevo.evolution.fitness import score_metrics
 
@@ -169,12 +173,12 @@ def _evaluate_costs(genes2d, encoding, task, plant_params, seed, generation, ind
     if task.encoder_noise_sigma == 0.0:
         m = evaluate(genes2d, encoding, task, plant_params, seed, generation,
                               index_offset=index)
-        return _scores(m, fitness, genes2d.shape[0])[0]
+        return fitness_scores(m, fitness, genes2d.shape[0])[0]
     out = []
     for g in genes2d:
         m = evaluate(g[None, :], encoding, task, plant_params, seed, generation,
                               index_offset=index)
-        out.append(_scores(m, fitness, 1)[0][0])
+        out.append(fitness_scores(m, fitness, 1)[0][0])
     return out
 
 
@@ -226,7 +230,7 @@ def analyze_genome(cfg, genes, *, probe: Any = "ramp", permutations: int = 0, se
     # (a) the run's own task
     m, tr = traced_population(g[None, :], encoding, task, plant_params, cfg.seed, generation, index, [0])
     c0, fmax = unit_sizes(task_plant(task, plant_params))
-    cost, fit, terms, div = _scores(m, cfg.fitness, 1)
+    cost, fit, terms, div = fitness_scores(m, cfg.fitness, 1)
     hold_w = (float(task.settle_s), float(task.duration_s))
     per_ep = episode_metrics(tr[0], c0, fmax, hold_w, None)
     matches = None
@@ -255,7 +259,7 @@ def analyze_genome(cfg, genes, *, probe: Any = "ramp", permutations: int = 0, se
         pt = pr["task"]
         pm_, ptr = traced_population(g[None, :], encoding, pt, plant_params, PROBE_SEED, 0, 0, [0])
         pc0, pfmax = unit_sizes(task_plant(pt, plant_params))
-        pcost, pfit, pterms, pdiv = _scores(pm_, cfg.fitness, 1)
+        pcost, pfit, pterms, pdiv = fitness_scores(pm_, cfg.fitness, 1)
         pw_hold = as_window(pr["hold_window_s"], pt.duration_s)
         pw_thr = as_window(pr["threshold_window_s"], pt.duration_s)
         pep = episode_metrics(ptr[0], pc0, pfmax, pw_hold, pw_thr)

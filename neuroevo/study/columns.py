@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 from typing import Iterable, Optional
 
-from neuroevo.study.folder import EXTRA_METRICS, MUSCLES, get_metric, is_ordered
+from neuroevo.study.figures import EXTRA_METRICS, MUSCLES, get_metric, is_ordered
 
 __all__ = ["study_columns", "experiment_columns", "run_values", "level_name", "PARTS",
            "ORDER_KEYS", "LEVEL_UNIT_KEYS", "PERM_KEYS"]

@@ -64,7 +64,7 @@ def replay_champion(results, condition: str, seed: int, *, out, probe: Optional[
     "seed", "episodes", "steps", "generation", "index", "cost", "score", "matches"
     (the replayed weighted cost equals the champion's to the bit; None on a probe),
     "counts"}``.  Bad input (no such folder, condition, seed, probe) raises UserError."""
-    from neuroevo.analysis.analyze import _scores, traced_population
+    from neuroevo.analysis.analyze import fitness_scores, traced_population
     from neuroevo.runs.champion import same_bits
     from neuroevo.runs.replay import write_replay_mcap
     from neuroevo.sim.evaluate import task_plant
@@ -74,7 +74,7 @@ def replay_champion(results, condition: str, seed: int, *, out, probe: Optional[
     task = w["task"]
     m, tr = traced_population(genes[None, :], encoding, task, plant_params, w["seed"],
                               w["generation"], w["index"], [0])
-    cost = _scores(m, cfg.fitness, 1)[0][0]
+    cost = fitness_scores(m, cfg.fitness, 1)[0][0]
     traces = tr[0]
     params = task_plant(task, plant_params)
     score = meta.get("score")
