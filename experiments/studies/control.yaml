@@ -21,6 +21,9 @@
 #   Smallest effects of interest: 0.1 in tau_b and beta, 0.02 in cost.
 # Budget: <= 60 min on 2 cores (issue 21); the measured time is written below after the
 #   run, in a separate commit.
+# Took (added after the run, with the results; nothing above changed): 20 min wall
+#   (1219 s, 2 Dask workers, 8 % of it outside the runs) on the 2-core AMD EPYC at a load
+#   average of 3-7 from other sessions' jobs (benchmarks/README.md).
 name: control
 description: The seed pool's 30 % hold with uniform costs, where no size order is predicted.
 base: bases/recruitment_hold.yaml
