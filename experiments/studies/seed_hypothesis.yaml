@@ -30,6 +30,9 @@
 #   size-ordered common drive is pinned by tests (hand-built beta > 0 genomes).
 # Budget: <= 60 min on 2 cores (issue 21); the measured time is written below after the
 #   run, in a separate commit.
+# Took (added after the run, with the results; nothing above changed): 17 min wall
+#   (1005 s, 2 Dask workers) on the 2-core AMD EPYC at a load average of 2.5-3
+#   (benchmarks/README.md).
 name: seed_hypothesis
 description: The seed's desensitization penalty on or off; active units and rates at levels 5-20 %.
 base: bases/levels_seed.yaml
