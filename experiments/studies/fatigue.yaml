@@ -30,6 +30,9 @@
 #   size-ordered common drive is pinned by tests (hand-built beta > 0 genomes).
 # Budget: <= 60 min on 2 cores (issue 21); the measured time is written below after the
 #   run, in a separate commit.
+# Took (added after the run, with the results; nothing above changed): 16 min wall
+#   (955 s, 2 Dask workers) on the 2-core AMD EPYC at a load average of 2-2.6
+#   (benchmarks/README.md).
 name: fatigue
 description: 60 s isometric holds at 10 % and 40 %, type-specific fatigue FF >> FR >> S; free vs sized.
 base: bases/hold_fatigue.yaml
