@@ -90,16 +90,9 @@ class ForceRampTask(TaskBase):
 
     def check_plant(self, plant_params) -> None:
         """UserError when the peak force would lift the limb off its support (as ``levels``)."""
-        from plant import layout as L
-        from plant.geometry import geometry
-        from plant.step import net_torque
-        from neuroevo.sim.loads import flexor_forces
+        from neuroevo.sim.loads import support_press_nm
 
-        th = self.angle_rad
-        f1, f2 = flexor_forces(plant_params, th)
-        pj = plant_params.kernel_arrays().pj
-        g = geometry(th, pj[L.PJ_L1], pj[L.PJ_L2], pj[L.PJ_L3], pj[L.PJ_RHO1], pj[L.PJ_RHO3])
-        press = float(net_torque(pj, th, 0.0, self.peak_fraction * f1, f2, g[0], g[2], g[10], 0.0)[0])
+        press, f1 = support_press_nm(plant_params, self.angle_rad, self.peak_fraction)
         if not press > 0.0:
             raise UserError(
                 f"task.peak_fraction: a peak of {self.peak_fraction:g} of muscle 1's maximal force "

@@ -72,6 +72,18 @@ def flexor_forces(plant_params, theta_rad: float) -> tuple[float, float]:
     return scale * (A1 * c0_sum + tp1), scale * tp2
 
 
+def support_press_nm(plant_params, theta_rad: float, f1_fraction: float) -> tuple[float, float]:
+    """``(press, F1_max)``: the net torque [N m] still pressing the limb down onto a support
+    at ``theta_rad`` when muscle 1 pulls ``f1_fraction`` of ``F1_max`` (:func:`flexor_forces`,
+    [N]) and muscle 2 its passive tension there (seed (41)-(44) via ``net_torque``); the limb
+    stays on the support while ``press > 0``.  The isometric force tasks' support check."""
+    f1, f2 = flexor_forces(plant_params, theta_rad)
+    pj = plant_params.kernel_arrays().pj
+    g = geometry(theta_rad, pj[L.PJ_L1], pj[L.PJ_L2], pj[L.PJ_L3], pj[L.PJ_RHO1], pj[L.PJ_RHO3])
+    press = float(net_torque(pj, theta_rad, 0.0, f1_fraction * f1, f2, g[0], g[2], g[10], 0.0)[0])
+    return press, f1
+
+
 def max_flexor_torque_nm(plant_params, theta_rad: float) -> float:
     """``T_max(theta)`` [N m]: muscle 1's isometric torque, all its units tetanised (module doc)."""
 

@@ -595,19 +595,13 @@ class LevelsTask(TaskBase):
         return float(flexor_forces(plant_params, self.angle_rad)[0])
 
     def check_plant(self, plant_params) -> None:
-        from plant import layout as L
-        from plant.geometry import geometry
-        from plant.step import net_torque
-        from neuroevo.sim.loads import flexor_forces
+        from neuroevo.sim.loads import support_press_nm
 
         self._check_cycle(float(plant_params.dt_s))
-        th = self.angle_rad
-        f1, f2 = flexor_forces(plant_params, th)
-        pj = plant_params.kernel_arrays().pj
-        g = geometry(th, pj[L.PJ_L1], pj[L.PJ_L2], pj[L.PJ_L3], pj[L.PJ_RHO1], pj[L.PJ_RHO3])
         top = max(self.force_levels)
         peak = top * (1.0 + self.amplitude)   # a cyclic level's crest; the level itself if constant
-        press = float(net_torque(pj, th, 0.0, peak * f1, f2, g[0], g[2], g[10], 0.0)[0]) + self.load_nm
+        press, f1 = support_press_nm(plant_params, self.angle_rad, peak)
+        press += self.load_nm
         if not press > 0.0:
             what = (f"the level {top:g} of muscle 1's maximal force ({top * f1:.4g} N)"
                     if self.amplitude == 0.0 else
