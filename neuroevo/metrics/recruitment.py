@@ -169,27 +169,17 @@ def _window_mask(window: Any, time_s: np.ndarray, dt: float, n: int, name: str) 
 
 
 def _ranks2(x: np.ndarray) -> np.ndarray:
-    """Twice the average ranks (1-based) of ``x`` (no NaN): int64, exact (ties give halves).
+    """Twice the average ranks (1-based) of ``x`` (n,), no NaN: int64 (n,), exact.
 
-    ``2 * scipy.stats.rankdata(x, method="average")`` (tested against it), in integers:
-    a tie group over sorted positions ``i..j`` (0-based) has twice-rank ``i + j + 2``.
-    Written out, not scipy's call: :func:`rho_null` ranks the sizes, and the study
-    workers' forkserver preload fills rho's null cache (``study/worker_preload.py``)
-    without importing ``scipy.stats`` (0.7 s of every study's start;
-    ``tests/study/test_dask_workers.py`` checks it).
+    ``scipy.stats.rankdata(x, method="average")`` doubled: average ranks of ties are
+    whole or halves, so twice them are integers and the correlation below can sum
+    them exactly.  ``scipy.stats`` is imported here, not at the top: the study
+    workers' forkserver preload (``study/worker_preload.py``) imports this module
+    and must not pay its 0.7 s (``tests/study/test_dask_workers.py``).
     """
-    x = np.asarray(x)
-    n = x.size
-    order = np.argsort(x, kind="stable")
-    xs = x[order]
-    first = np.empty(n, dtype=bool)
-    first[:1] = True
-    first[1:] = xs[1:] != xs[:-1]
-    starts = np.flatnonzero(first)
-    ends = np.append(starts[1:], n) - 1
-    out = np.empty(n, dtype=np.int64)
-    out[order] = (starts + ends + 2)[np.cumsum(first) - 1]
-    return out
+    from scipy.stats import rankdata
+
+    return np.rint(2.0 * rankdata(np.asarray(x), method="average")).astype(np.int64)
 
 
 def _rho_from_ranks2(rx: np.ndarray, ry: np.ndarray) -> float:
@@ -218,11 +208,13 @@ def spearman_rho(sizes: Sequence[float], thresholds: Sequence[float]) -> float:
     thresholds tied.
 
     ``scipy.stats.spearmanr(sizes, thresholds).statistic`` rounded to
-    ``RHO_DECIMALS`` (tested against it), computed from the twice-ranks
-    (:func:`_ranks2`) with integer sums: the arithmetic of the null
-    (:func:`_null_values`), so a rho and a null value of the same correlation are
-    the same float; spearmanr's own float sums could differ from the null's in the
-    last bit and move rho across the null's quantile."""
+    ``RHO_DECIMALS`` (tested against it).  The ranks are scipy's
+    (:func:`_ranks2`); the Pearson correlation of the ranks is summed here in
+    integers, not by ``spearmanr``, because the permutation null
+    (:func:`_null_values`) sums its permuted ranks the same way: a rho and a null
+    value of the same correlation are then the same float, where ``spearmanr``'s
+    float sums could differ from the null's in the last bit and move rho across
+    the null's quantile."""
     s = np.asarray(sizes, dtype=np.float64)
     t = np.asarray(thresholds, dtype=np.float64)
     if s.shape != t.shape or s.ndim != 1:

@@ -5,8 +5,9 @@ multiprocessing method and this module as the forkserver's preload: the
 forkserver imports it once, and every worker forked from it starts with the
 modules imported and numba's typing and target registries built, instead of
 doing that on its first task (about 1.5-2 s per worker, measured, plus 0.4 s
-on the first kernel call).  It also fills the cache of rho's exact
-permutation null for the default plant's unit mix (0.1 s).
+on the first kernel call).  It does not fill rho's permutation-null cache:
+ranking takes ``scipy.stats.rankdata``, and scipy.stats is not imported here
+(below); a worker fills the cache on its first analysis (0.1 s).
 
 It holds what the runs and their analyses need, nothing for the report:
 the forkserver's import is the longest part of a study's start, and the
@@ -23,8 +24,6 @@ from __future__ import annotations
 
 import distributed  # noqa: F401
 import mcap.reader  # noqa: F401
-import numpy as np
-
 import neuroevo.analysis.analyze  # noqa: F401
 import neuroevo.analysis.baselines  # noqa: F401
 import neuroevo.config  # noqa: F401
@@ -39,16 +38,6 @@ def _warm() -> None:
     from numba.core.registry import cpu_target
     cpu_target.typing_context.refresh()
     cpu_target.target_context.refresh()
-    try:
-        from plant.params import PlantParams
-        from neuroevo.analysis.recruitment import rho_null, unit_sizes
-        params = PlantParams()
-        c0, _ = unit_sizes(params)
-        mus = np.asarray(params.mu_muscle)
-        for m in np.unique(mus):
-            rho_null(c0[mus == m])
-    except Exception:  # noqa: BLE001 - a warm-up only: the worker computes it when needed
-        pass
 
 
 _warm()
