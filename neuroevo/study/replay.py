@@ -7,7 +7,7 @@ record on (``neuroevo.analysis.analyze.traced_population``: the kernel ``neuroev
 analyze`` measures with) on the run's task episodes of that generation, or on the named
 probe (``neuroevo.sim.probes.PROBES``: the probe's seed, generation 0, individual 0, as
 ``analyze`` does), and writes the replay log of ``neuroevo replay``
-(``neuroevo.runs.replay.write_replay_mcap``: the same topics and metadata).
+(``neuroevo.runs.replay_log.write_replay_mcap``: the same topics and metadata).
 
 :func:`read_replay_traces` reads such a log back into normalised episode traces (the
 keys ``recruitment_metrics`` reads), and :func:`replay_columns` measures them as the
@@ -66,7 +66,7 @@ def replay_champion(results, condition: str, seed: int, *, out, probe: Optional[
     "counts"}``.  Bad input (no such folder, condition, seed, probe) raises UserError."""
     from neuroevo.analysis.analyze import fitness_scores, traced_population
     from neuroevo.runs.champion import same_bits
-    from neuroevo.runs.replay import write_replay_mcap
+    from neuroevo.runs.replay_log import write_replay_mcap
     from neuroevo.sim.evaluate import task_plant
     from neuroevo.view import foxglove as fx
 
@@ -102,7 +102,7 @@ def read_replay_traces(path) -> list[dict]:
     ``unit_names``, ``unit_types``, ``unit_muscle`` (n_mu,), ``unit_c0_nominal_gf``.
     Floats come back with the bits they were written with."""
     from neuroevo.runs.mcap_json import read_json_mcap
-    from neuroevo.runs.replay import TOPIC_JOINT, TOPIC_MUSCLE, TOPIC_UNITS
+    from neuroevo.runs.replay_log import TOPIC_JOINT, TOPIC_MUSCLE, TOPIC_UNITS
 
     c = read_json_mcap(path)
     md = dict(c.metadata)

@@ -12,8 +12,8 @@ import pytest
 from neuroevo.view import foxglove as fx
 from neuroevo.sim.episode_trace import episode_trace, synthetic_trace
 from neuroevo.runs.mcap_json import read_json_mcap
-from neuroevo.runs.replay import (STEP_TOPICS, TOPIC_JOINT, TOPIC_SCENE, TOPIC_TF, TOPIC_UNITS,
-                             write_replay_mcap)
+from neuroevo.runs.replay_log import (STEP_TOPICS, TOPIC_JOINT, TOPIC_SCENE, TOPIC_TF, TOPIC_UNITS,
+                                 write_replay_mcap)
 
 #: sha256 of Foxglove's published JSON schemas (foxglove/schemas, schemas/jsonschema), the
 #: files vendored in neuroevo/view/schemas; checked byte for byte against the published copy

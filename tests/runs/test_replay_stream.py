@@ -8,7 +8,8 @@ import pytest
 from neuroevo.errors import UserError
 from neuroevo.cli import main
 from neuroevo.config import validate_dict
-from neuroevo.runs.replay import ReplayLogWriter, replay_run, write_replay_mcap
+from neuroevo.runs.replay import replay_run
+from neuroevo.runs.replay_log import ReplayLogWriter, write_replay_mcap
 from neuroevo.runs.mcap_json import read_json_mcap
 from neuroevo.runs.run import start_run
 from neuroevo.sim.episode_trace import synthetic_trace
