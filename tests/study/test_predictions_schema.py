@@ -9,16 +9,6 @@ from neuroevo.cli import main
 from neuroevo.study.columns import experiment_columns, level_name
 from neuroevo.study.schema import load_study, study_hash
 
-BASE = """\
-name: tiny
-seed: 5
-population: 6
-generations: 3
-encoding: {name: direct, params: {n_cmd: 2, n_inter: 2}}
-task: {name: hold, episodes: 1, duration_s: 0.5, settle_s: 0.2}
-algorithm: {name: ga, elitism: 1}
-"""
-
 LEVELS_BASE = """\
 name: tinylv
 seed: 5
@@ -73,18 +63,17 @@ predictions:
 """
 
 
-def write(tmp_path, study=STUDY, base=BASE):
-    (tmp_path / "base.yaml").write_text(base)
-    p = tmp_path / "study.yaml"
-    p.write_text(study)
-    return p
+@pytest.fixture
+def write(study_files):
+    """``write(study=STUDY, base=None) -> path``: ``study_files`` with this file's study."""
+    return lambda study=STUDY, base=None: study_files(study, base)
 
 
-def test_a_valid_block_loads_and_leaves_the_hash_alone(tmp_path):
-    rs = load_study(write(tmp_path))
+def test_a_valid_block_loads_and_leaves_the_hash_alone(write):
+    rs = load_study(write())
     assert [h.id for h in rs.study.predictions.hypotheses] == ["H1", "H2", "H3"]
     bare = STUDY.split("predictions:")[0]
-    rs0 = load_study(write(tmp_path, bare))
+    rs0 = load_study(write(bare))
     assert rs0.study.predictions is None
     # the block decides no run's result: a study without it keeps its hash, with it the same
     assert study_hash(rs) == study_hash(rs0)
@@ -136,10 +125,10 @@ BAD = [
 
 @pytest.mark.parametrize("what,change,words", BAD, ids=[b[0] for b in BAD])
 @pytest.mark.parametrize("cmd", ["validate", "run"])
-def test_bad_block_one_line_exit_2(tmp_path, capsys, what, change, words, cmd):
+def test_bad_block_one_line_exit_2(tmp_path, capsys, what, change, words, cmd, write):
     old, new = change
     assert old in STUDY, old
-    p = write(tmp_path, STUDY.replace(old, new, 1))
+    p = write(STUDY.replace(old, new, 1))
     argv = ["study", cmd, str(p)] + (["--out", str(tmp_path / "out")] if cmd == "run" else [])
     rc = main(argv)
     err = capsys.readouterr().err.strip()
@@ -150,8 +139,8 @@ def test_bad_block_one_line_exit_2(tmp_path, capsys, what, change, words, cmd):
     assert not (tmp_path / "out").exists()
 
 
-def test_the_error_names_the_line(tmp_path, capsys):
-    p = write(tmp_path, STUDY.replace("statistic: probe_muscle1_tau_b", "statistic: nope"))
+def test_the_error_names_the_line(capsys, write):
+    p = write(STUDY.replace("statistic: probe_muscle1_tau_b", "statistic: nope"))
     assert main(["study", "validate", str(p)]) == 2
     line = next(i for i, t in enumerate(STUDY.splitlines(), 1) if "probe_muscle1_tau_b" in t)
     assert f"{p}:{line}: predictions.hypotheses[0].statistic" in capsys.readouterr().err
@@ -163,10 +152,10 @@ def test_level_names_by_percent():
         ["2", "2.5", "10", "20", "7", "40"]
 
 
-def test_columns_from_the_base_config_alone(tmp_path):
+def test_columns_from_the_base_config_alone(write):
     """A levels task with a sized common drive: the per-level and beta columns are known
     before anything runs, and the hold task has none of them."""
-    rs = load_study(write(tmp_path, STUDY.split("predictions:")[0], base=LEVELS_BASE))
+    rs = load_study(write(STUDY.split("predictions:")[0], base=LEVELS_BASE))
     cols = experiment_columns(rs.experiments["a"])
     for c in ("task_level2.5_error", "task_level10_error", "task_muscle1_level2.5_active_units",
               "task_muscle2_level10_rate_peak_Hz", "task_muscle1_level10_rate_mean_Hz",
@@ -174,7 +163,7 @@ def test_columns_from_the_base_config_alone(tmp_path):
               "probe_muscle1_tau_b", "task_muscle2_recruitment_range"):
         assert c in cols, c
     assert not any("level5" in c for c in cols)
-    hold = experiment_columns(load_study(write(tmp_path, STUDY)).experiments["a"])
+    hold = experiment_columns(load_study(write(STUDY)).experiments["a"])
     assert not any("level" in c or c.startswith("beta_") or c.startswith("perm_") for c in hold)
     assert len(set(cols)) == len(cols)
 

@@ -12,16 +12,6 @@ from neuroevo.study.schema import load_study, study_json_schema
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
-BASE = """\
-name: tiny
-seed: 5
-population: 6
-generations: 3
-encoding: {name: direct, params: {n_cmd: 2, n_inter: 2}}
-task: {name: hold, episodes: 1, duration_s: 0.5, settle_s: 0.2}
-algorithm: {name: ga, elitism: 1}
-"""
-
 STUDY = """\
 name: tiny-study
 base: base.yaml
@@ -34,11 +24,10 @@ probe: null
 """
 
 
-def write(tmp_path, study=STUDY, base=BASE):
-    (tmp_path / "base.yaml").write_text(base)
-    p = tmp_path / "study.yaml"
-    p.write_text(study)
-    return p
+@pytest.fixture
+def write(study_files):
+    """``write(study=STUDY, base=None) -> path``: ``study_files`` with this file's study."""
+    return lambda study=STUDY, base=None: study_files(study, base)
 
 
 def test_schema_file_is_current():
@@ -54,8 +43,8 @@ def test_study_files_validate_against_the_schema():
         load_study(p)                       # and against the experiment schema, every condition
 
 
-def test_resolves_every_condition(tmp_path):
-    rs = load_study(write(tmp_path))
+def test_resolves_every_condition(write):
+    rs = load_study(write())
     assert rs.conditions == ["a", "nodesens"]
     assert rs.experiments["a"]["fitness"]["weights"]["desens"] == 0.5       # the default
     assert rs.experiments["nodesens"]["fitness"]["weights"]["desens"] == 0.0
@@ -92,10 +81,10 @@ BAD = [
 
 @pytest.mark.parametrize("what,change,words", BAD, ids=[b[0] for b in BAD])
 @pytest.mark.parametrize("cmd", ["validate", "run"])
-def test_bad_study_one_line_exit_2(tmp_path, capsys, what, change, words, cmd):
+def test_bad_study_one_line_exit_2(tmp_path, capsys, what, change, words, cmd, write):
     old, new = change
     assert old in STUDY
-    p = write(tmp_path, STUDY.replace(old, new))
+    p = write(STUDY.replace(old, new))
     argv = ["study", cmd, str(p)] + (["--out", str(tmp_path / "out")] if cmd == "run" else [])
     rc, err = _err(capsys, argv)
     assert rc == 2, err
@@ -105,16 +94,16 @@ def test_bad_study_one_line_exit_2(tmp_path, capsys, what, change, words, cmd):
     assert not (tmp_path / "out").exists()          # nothing ran, no folder made
 
 
-def test_base_that_does_not_validate(tmp_path, capsys):
-    p = write(tmp_path, base=BASE.replace("population: 6", "population: many"))
+def test_base_that_does_not_validate(tmp_path, capsys, write, tiny_base):
+    p = write(base=tiny_base.replace("population: 6", "population: many"))
     rc, err = _err(capsys, ["study", "run", str(p), "--out", str(tmp_path / "out")])
     assert rc == 2 and len(err.splitlines()) == 1
     assert "base" in err and "population" in err
     assert not (tmp_path / "out").exists()
 
 
-def test_error_names_the_line_of_the_condition(tmp_path):
-    p = write(tmp_path, STUDY.replace("nodesens: {fitness.weights.desens: 0.0}",
+def test_error_names_the_line_of_the_condition(write):
+    p = write(STUDY.replace("nodesens: {fitness.weights.desens: 0.0}",
                                       "nodesens: {fitness.weights.desens: -1}"))
     with pytest.raises(UserError) as e:
         load_study(p)
@@ -131,7 +120,7 @@ def test_resume_a_folder_that_is_not_a_study(tmp_path, capsys):
     assert rc == 2 and "not a study folder" in err
 
 
-def test_probe_unknown(tmp_path, capsys):
-    p = write(tmp_path, STUDY.replace("probe: null", "probe: wobble"))
+def test_probe_unknown(capsys, write):
+    p = write(STUDY.replace("probe: null", "probe: wobble"))
     rc, err = _err(capsys, ["study", "validate", str(p)])
     assert rc == 2 and "probe" in err and "wobble" in err
