@@ -33,12 +33,12 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from neuroevo.errors import UserError
-from neuroevo.sim.task_base import AngleDeg, Episodes, TaskBase
+from neuroevo.sim.task_base import AngleDeg, Episodes, SupportTask
 
 __all__ = ["ForceRampTask"]
 
 
-class ForceRampTask(TaskBase):
+class ForceRampTask(SupportTask):
     """Isometric force ramp on the support (module docstring): 0 -> ``peak_fraction`` of
     ``F1_max`` over ``rise_s`` [s], back to 0 over ``fall_s`` [s]."""
 
@@ -71,22 +71,6 @@ class ForceRampTask(TaskBase):
     def fall_time_s(self) -> float:
         """The fall [s] as resolved (``fall_s``, else half of ``duration_s``)."""
         return float(self.fall_s) if self.fall_s is not None else 0.5 * self.duration_s
-
-    @property
-    def angle_rad(self) -> float:
-        return math.radians(self.angle_deg)
-
-    def plant_overrides(self) -> dict:
-        return {"obstacle_enabled": True, "obstacle_angle_rad": self.angle_rad, "obstacle_dir": 1}
-
-    def needs_plant(self) -> bool:
-        return True
-
-    def f1_max_n(self, plant_params) -> float:
-        """``F1_max`` [N] at the support angle."""
-        from neuroevo.sim.loads import flexor_forces
-
-        return float(flexor_forces(plant_params, self.angle_rad)[0])
 
     def check_plant(self, plant_params) -> None:
         """UserError when the peak force would lift the limb off its support (as ``levels``)."""

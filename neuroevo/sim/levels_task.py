@@ -6,14 +6,14 @@ docstring has the whole definition.  Registered with the other tasks in
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any, Literal, Optional
+from typing import Annotated, Literal, Optional
 
 import numpy as np
 from pydantic import Field, ValidationInfo, field_validator, model_serializer, model_validator
 
 from plant import libm
 from neuroevo.errors import UserError
-from neuroevo.sim.task_base import AngleDeg, Episodes, TaskBase, episode_rng
+from neuroevo.sim.task_base import AngleDeg, Episodes, SupportTask, episode_rng
 
 __all__ = ["LevelsTask", "CYCLE_HZ_MAX", "CYCLE_AMPLITUDE_DEFAULT"]
 
@@ -24,7 +24,7 @@ CYCLE_HZ_MAX = 50.0
 CYCLE_AMPLITUDE_DEFAULT = 0.5
 
 
-class LevelsTask(TaskBase):
+class LevelsTask(SupportTask):
     """Hold a sequence of force levels isometrically: the limb rests on a support.
 
     Isometric by a support, not a clamp: the plant's obstacle (the compliant stop of
@@ -163,10 +163,6 @@ class LevelsTask(TaskBase):
                 else 0.25 * self.level_time_s)
 
     @property
-    def angle_rad(self) -> float:
-        return math.radians(self.angle_deg)
-
-    @property
     def amplitude(self) -> float:
         """The cycle's amplitude ``a`` as resolved [-]: ``cycle_amplitude``, 0 for a constant level."""
         return float(self.cycle_amplitude) if self.cycle_hz > 0.0 and self.cycle_amplitude else 0.0
@@ -184,18 +180,6 @@ class LevelsTask(TaskBase):
         if self.cycle_hz == 0.0:
             return np.ones(within.shape)
         return 1.0 + self.amplitude * libm.sin(2.0 * math.pi * self.cycle_hz * (within * float(dt)))
-
-    def plant_overrides(self) -> dict[str, Any]:
-        return {"obstacle_enabled": True, "obstacle_angle_rad": self.angle_rad, "obstacle_dir": 1}
-
-    def needs_plant(self) -> bool:
-        return True
-
-    def f1_max_n(self, plant_params) -> float:
-        """``F1_max`` [N] at the support angle (class doc)."""
-        from neuroevo.sim.loads import flexor_forces
-
-        return float(flexor_forces(plant_params, self.angle_rad)[0])
 
     def check_plant(self, plant_params) -> None:
         from neuroevo.sim.loads import support_press_nm

@@ -12,9 +12,9 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from neuroevo.errors import UserError
-from neuroevo.sim.loads import holding_capacity_nm, max_flexor_torque_nm
+from neuroevo.sim.loads import flexor_forces, holding_capacity_nm, max_flexor_torque_nm
 
-__all__ = ["TASK_STREAM", "Episodes", "TaskBase", "episode_rng"]
+__all__ = ["TASK_STREAM", "Episodes", "SupportTask", "TaskBase", "episode_rng"]
 
 #: Tag word in the task streams' SeedSequence entropy, keeping them apart from
 #: the per-individual streams ``[seed, generation, individual, episode]``.
@@ -165,6 +165,31 @@ class TaskBase(BaseModel):
 
     def _episode(self, rng, t, target_out, ext_out):  # pragma: no cover - abstract
         raise NotImplementedError
+
+
+class SupportTask(TaskBase):
+    """An isometric force task on the support at ``angle_deg`` (``levels``, ``force_ramp``).
+
+    The plant's obstacle is the support: enabled at ``angle_deg`` on the extension
+    side, so muscle 1 presses the limb down onto it.  A subclass declares the field
+    ``angle_deg`` [deg] itself (the fields' order is the config's, and its hash).
+    """
+
+    @property
+    def angle_rad(self) -> float:
+        """The support angle [rad]."""
+        return math.radians(self.angle_deg)
+
+    def plant_overrides(self) -> dict[str, Any]:
+        return {"obstacle_enabled": True, "obstacle_angle_rad": self.angle_rad, "obstacle_dir": 1}
+
+    def needs_plant(self) -> bool:
+        return True
+
+    def f1_max_n(self, plant_params) -> float:
+        """``F1_max`` [N]: muscle 1's maximal force at the support angle (every unit
+        tetanised at nominal C0)."""
+        return float(flexor_forces(plant_params, self.angle_rad)[0])
 
 
 def _jit(rng: np.random.Generator, jitter_deg: float) -> float:
