@@ -42,10 +42,7 @@ def _setup(results, condition: str, seed: int, probe: Optional[str]):
     genes = genome_from_file(gpath, encoding)
     meta = gio.load_genome(gpath).metadata or {}
     if probe is not None:
-        try:
-            pr = resolve_probe(probe)
-        except UserError as exc:
-            raise UserError(f"--probe: {str(exc).removeprefix('probe: ')}") from None
+        pr = resolve_probe(probe)        # UserError "probe: ..." on an unknown name
         where = {"task": pr["task"], "seed": PROBE_SEED, "generation": 0, "index": 0,
                  "hold_window_s": pr["hold_window_s"], "threshold_window_s": pr["threshold_window_s"],
                  "probe": pr}
@@ -88,7 +85,7 @@ def replay_champion(results, condition: str, seed: int, *, out, probe: Optional[
     try:
         counts = write_replay_mcap(out, traces, fx.LimbGeometry.from_params(params), md)
     except OSError as exc:
-        raise UserError(f"--out: {out}: cannot write the replay log ({exc.strerror})") from None
+        raise UserError(f"out: {out}: cannot write the replay log ({exc.strerror})") from None
     return {"path": out, "condition": condition, "seed": int(seed), "episodes": len(traces),
             "steps": int(len(traces[0]["theta"])), "generation": w["generation"],
             "index": w["index"], "cost": cost, "score": score, "matches": matches,

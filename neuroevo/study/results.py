@@ -124,7 +124,7 @@ def condition_config(results, condition: str, seed: int):
     p = condition_file(results, condition)
     if not p.is_file():
         known = sorted(q.stem for q in (results / CONDITIONS).glob("*.yaml"))
-        raise UserError(f"--condition: {condition!r} is not a condition of {results} ("
+        raise UserError(f"condition: {condition!r} is not a condition of {results} ("
                         + (f"known: {', '.join(known)}" if known else
                            f"no {CONDITIONS}/*.yaml there: not a study's results folder") + ")")
     data = yaml.safe_load(p.read_text(encoding="utf-8")) or {}
@@ -140,7 +140,7 @@ def champion_path(results, condition: str, seed: int) -> pathlib.Path:
         have = sorted(int(q.stem.rsplit("-s", 1)[1]) for q in
                       (pathlib.Path(results) / CHAMPIONS).glob(f"{condition}-s*.json")
                       if q.stem.rsplit("-s", 1)[1].isdigit())
-        raise UserError(f"--seed: {int(seed)}: no champion {p} ("
+        raise UserError(f"seed: {int(seed)}: no champion {p} ("
                         + (f"seeds of {condition}: {', '.join(map(str, have))}" if have else
                            f"no champions of {condition} there") + ")")
     return p

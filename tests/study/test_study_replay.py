@@ -212,9 +212,9 @@ def test_study_replay_from_the_results_alone_re_measures_the_row(study, tmp_path
 
 
 BAD = [
-    (["--condition", "zz", "--seed", "1"], ["--condition", "'zz'", "a, b"]),
-    (["--condition", "a", "--seed", "7"], ["--seed", "7", "1, 2"]),
-    (["--condition", "a", "--seed", "1", "--probe", "wobble"], ["--probe", "wobble"]),
+    (["--condition", "zz", "--seed", "1"], ["condition: 'zz'", "a, b"]),
+    (["--condition", "a", "--seed", "7"], ["seed: 7", "1, 2"]),
+    (["--condition", "a", "--seed", "1", "--probe", "wobble"], ["probe: ", "wobble"]),
 ]
 
 
@@ -226,6 +226,7 @@ def test_study_replay_bad_input_one_line_exit_2(study, tmp_path, capsys, args, w
     assert rc == 2 and len(err.splitlines()) == 1, err
     for w in words:
         assert w in err, (w, err)
+    assert "--" not in err, err          # the library names the parameter, not the flag
     assert not (tmp_path / "x.mcap").exists()
 
 
