@@ -26,6 +26,11 @@
 #   size-ordered common drive is pinned by tests (hand-built beta > 0 genomes).
 # Budget: <= 60 min on 2 cores (issue 21); the measured time is written below after the
 #   run, in a separate commit.
+# Took (added after the run, with the results; nothing above changed): 36 min wall
+#   (2133 s, 2 Dask workers; median run 67 s) on the 2-core AMD EPYC at a load average
+#   of 3-3.5 (another session's work beside it; benchmarks/README.md).  Run from tree
+#   54aed1e (this file and its base unchanged since c2dff22; the cyclic levels keys
+#   came after the registration commit).
 name: energy
 description: Metabolic cost, slow 10 % level against a 3 Hz cyclic force of the same mean; free vs sized.
 base: bases/levels_energy.yaml
