@@ -15,7 +15,7 @@ from neuroevo.cli import main
 RESULTS = pathlib.Path(__file__).resolve().parents[2] / "experiments" / "studies" / "results"
 
 CASES = [("control", "direct", 2), ("precision", "free", 3), ("precision", "sized", 7),
-         ("seed_hypothesis", "pen_sized", 4)]
+         ("seed_hypothesis", "pen_sized", 4), ("energy", "cyclic_free", 1)]
 
 
 @pytest.mark.parametrize("study, condition, seed", CASES)

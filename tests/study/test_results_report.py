@@ -62,3 +62,40 @@ def test_a_folder_without_results_gets_one_line(tmp_path, capsys):
     assert main(["study", "report", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no registered predictions" in err[0]
+
+
+REGISTERED = ["control", "precision", "seed_hypothesis", "fatigue", "energy"]
+
+
+@pytest.mark.parametrize("study", REGISTERED)
+def test_every_registered_study_reports_its_committed_verdicts(study, capsys):
+    """Each of the five registered studies' committed study.csv gives back the verdicts its
+    study.json records, and every registered hypothesis has one of the three verdicts."""
+    d = ROOT / "experiments" / "studies" / "results" / study
+    assert main(["study", "report", str(d), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["same_as_study_json"] is True
+    hyps = out["predictions"]["hypotheses"]
+    assert hyps and {h["verdict"] for h in hyps} <= {"supported", "not supported", "inconclusive"}
+
+
+def test_energy_task_effect_by_hand():
+    """energy's E3 (free): one-sided Mann-Whitney U of slow_free's tau_b against
+    cyclic_free's, recomputed with scipy from the csv; Holm over the five raw p by hand."""
+    d = ROOT / "experiments" / "studies" / "results" / "energy"
+    rep = json.loads((d / "study.json").read_text())
+    hyps = {h["id"]: h for h in rep["predictions"]["hypotheses"]}
+    slow = _column(d, "slow_free", "probe_muscle1_tau_b")
+    cyc = _column(d, "cyclic_free", "probe_muscle1_tau_b")
+    assert slow.size == cyc.size == 16
+    p = stats.mannwhitneyu(slow, cyc, alternative="greater").pvalue
+    e3 = hyps["E3_task_effect_free"]
+    assert e3["p"] == pytest.approx(p, rel=1e-9)
+    raw = sorted(h["p"] for h in hyps.values())
+    k = raw.index(e3["p"])
+    holm = min(1.0, max((5 - j) * raw[j] for j in range(k + 1)))
+    assert e3["p_corrected"] == pytest.approx(holm, rel=1e-12)
+    # the rule (docs/studies.md): corrected p below alpha, estimate in the predicted direction
+    assert holm < 0.05 and e3["estimate"] > 0 and e3["verdict"] == "supported"
+    e1 = hyps["E1_slow_size_order"]
+    assert e1["p"] == pytest.approx(stats.wilcoxon(slow, alternative="greater").pvalue, rel=1e-12)
