@@ -1,20 +1,21 @@
 """Benchmark: what passing the lockstep kernel's arguments as typed bundles costs (issue 12).
 
-The lockstep kernel takes six NamedTuples (``PlantArrays``, ``NetworkArrays``,
-``LaneParams``, ``EpisodeArrays``, ``PairState``, ``KernelOutputs``: 60 arrays and
-scalars) and a block size.  A bundle can cost at two places: numba's dispatch
+The lockstep kernel (its compiled entry ``lockstep._run_block``) takes six NamedTuples
+(``PlantArrays``, ``NetworkArrays``, ``LaneParams``, ``EpisodeArrays``, ``PairState``,
+``KernelOutputs``, the motoneuron noise: 60 arrays and scalars), a pair range, a block
+size and a step range.  A bundle can cost at two places: numba's dispatch
 (typing each argument on every call) and the unpacking inside the kernel (done
 once per block, outside the step loop).  This script captures the real bundles
 of a ``run_lockstep`` call and times two compiled twins that read one element
 of every leaf, side by side:
 
-- ``bundled``: the seven arguments as the kernel receives them;
+- ``bundled``: the arguments as the kernel receives them;
 - ``flat``: the same leaves as 60 positional arguments (the ~50-array style the
   bundles replaced).
 
 It prints microseconds per call for each, their difference, and that
 difference as a share of one demo generation (population 100 x 4 x 5 s, about
-0.12 s of kernel on 2 cores).  The last line is one JSON object.
+0.12 s of kernel on 2 cores; one call per thread-pool task, 8 a generation on 2 threads).  The last line is one JSON object.
 
 Usage: ``.venv/bin/python benchmarks/bundles.py [--calls N]``
 """
@@ -45,20 +46,20 @@ def captured_bundles():
     from plant import PlantParams
 
     got = {}
-    real = L._lockstep_kernel
+    real = L._run_block
 
     def grab(*args):
         got["args"] = args
         return real(*args)
 
-    L._lockstep_kernel = grab
+    L._run_block = grab  # the kernel's compiled entry, called from Python (lockstep._run_blocks)
     try:
         enc = genomes.make_encoding("direct")
         task = HoldTask(episodes=2, duration_s=0.05, settle_s=0.0)
         import neuroevo
         neuroevo.evaluate(enc.random_genomes(np.random.default_rng(0), 2), enc, task, PlantParams(), 0, 0)
     finally:
-        L._lockstep_kernel = real
+        L._run_block = real
     return got["args"]
 
 
@@ -124,7 +125,7 @@ def main(argv=None) -> int:
           f"flat {f * 1e6:.2f} us a call (median of {a.repeat} x {a.calls} calls)")
     diff = b - f
     print(f"difference {diff * 1e6:+.2f} us a call = {100 * diff / DEMO_GENERATION_S:+.5f} % "
-          f"of a demo generation's kernel ({DEMO_GENERATION_S} s; one call a generation)")
+          f"of a demo generation's kernel ({DEMO_GENERATION_S} s; 8 calls a generation on 2 threads)")
     print(json.dumps({"n_args": len(args), "n_leaves": n_leaves, "bundled_us": b * 1e6,
                       "flat_us": f * 1e6, "difference_us": diff * 1e6,
                       "share_of_demo_generation": diff / DEMO_GENERATION_S}))

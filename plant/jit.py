@@ -126,12 +126,25 @@ def configure_numba() -> None:
 
 _law = njit(cache=True, error_model="numpy", _nrt=False)
 _law_inline = njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+_law_nogil = njit(cache=True, error_model="numpy", _nrt=False, nogil=True)
 
 
 def law(fn):
     """``njit(cache=True, error_model="numpy", _nrt=False)`` of ``fn`` (numba configured first)."""
     configure_numba()
     return _law(fn)
+
+
+def law_nogil(fn):
+    """``law`` with ``nogil=True``: a kernel that Python threads run side by side.
+
+    For a kernel entry that a ``concurrent.futures`` pool calls on disjoint parts of
+    its arrays (``neuroevo.sim.lockstep``), instead of a ``parallel=True`` build: numba's
+    parfor lowering of a ``prange`` wrapper re-types and re-optimises everything it
+    calls, a second compile of the whole kernel on a fresh cache.
+    """
+    configure_numba()
+    return _law_nogil(fn)
 
 
 #: ``law`` inlined into its callers by numba itself (``inline="always"``), for

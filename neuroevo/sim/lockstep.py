@@ -6,8 +6,9 @@ trace column is bit-identical, for every encoding option and task (tested), and
 :func:`run_lockstep` takes the same arguments as ``run_closed_loop``.
 
 Layout.  The (individual, episode) pairs ``q = individual * n_ep + episode``
-are cut into blocks of :data:`BLOCK` consecutive pairs; a ``prange`` runs the
-blocks, and a block steps its lanes (pairs) together:
+are cut into blocks of :data:`BLOCK` consecutive pairs; a pool of Python threads runs
+ranges of whole blocks, each block one call of the compiled ``nogil`` kernel
+:func:`_run_block` (see "Threads" below), and a block steps its lanes (pairs) together:
 
 - **Network sub-steps run over the whole block at once.**  The per-pair state
   rows of a block are contiguous (``v[q0:q0 + B]`` is ``(B, n_post)``), and so
@@ -56,21 +57,32 @@ count or the batch split (tested with several block sizes).
 Arguments travel as typed bundles (NamedTuples): :class:`plant.PlantArrays`,
 :class:`genomes.NetworkArrays`, and :class:`LaneParams`, :class:`EpisodeArrays`,
 :class:`PairState`, :class:`KernelOutputs` (defined, with their builders, in
-:mod:`neuroevo.sim.lanes`).  numba 0.68 drops writes made
-through a NamedTuple field directly in a ``prange`` body (``parallel=True``),
-so the ``prange`` loop only calls :func:`_run_block`, which writes through the
-fields of the bundles it receives (a compiled function of its own: the writes
-land).
+:mod:`neuroevo.sim.lanes`).
+
+Threads.  :func:`_run_block` is the kernel's one compiled entry (``plant.jit.law_nogil``),
+a range of whole blocks a call: :func:`run_lockstep` calls it on
+:data:`TASKS_PER_THREAD` ranges per thread from a ``concurrent.futures`` pool of
+``numba.get_num_threads()`` threads (the count ``neuroevo.evaluate(threads=...)`` and
+the config set, which the ``prange`` of a ``parallel=True`` wrapper used before), or on
+all pairs in the calling thread (``parallel=False``, or one thread); :class:`TraceChunks`
+calls it on one pair and a step range.  It replaced that ``prange`` wrapper over the
+blocks: numba links a callee's code into its caller and optimises and compiles it again
+there, and the parfor lowering adds its own work, so the wrapper cost as much to compile
+as the block kernel itself, about half of a fresh cache's first evaluation
+(benchmarks/README.md, "Cold start").  A call from Python costs about 13 us (typing
+the bundles), a few calls a generation.
 """
 
 from __future__ import annotations
 
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 
+import numba
 import numpy as np
-from numba import prange
 
-from plant.jit import law, law_inline, parallel_and_serial  # first: the numba cache folder keyed by the code version
+from plant.jit import law_inline, law_nogil  # first: the numba cache folder keyed by the code version
 from genomes.encoders import encoder_increments
 from genomes.mn_noise import noise_bias, noise_start
 from genomes.network import NetworkArrays, alloc_state
@@ -351,9 +363,11 @@ def _start_block(q0, q1, plant, ep, st, n_ep, v_reset, L, phase, v, i_e, i_i, re
         st.ring_i[s, q0:q1] = 0.0
 
 
-@law
-def _run_block(q0, q1, s0, s1, plant, net, lp, ep, st, out, nz):
-    """Simulate pairs ``q0 .. q1 - 1`` in lockstep over steps ``s0 .. s1 - 1`` of their episodes.
+@law_nogil
+def _run_block(qa, qb, block, s0, s1, plant, net, lp, ep, st, out, nz):
+    """Simulate pairs ``qa .. qb - 1`` over steps ``s0 .. s1 - 1`` of their episodes, in
+    blocks of ``block`` consecutive pairs (the last one shorter), one block after the
+    other; the pairs ``q0 .. q1 - 1`` of a block in lockstep.
 
     ``s0 == 0`` starts the pairs (plant, network and accumulators at their initial
     state); ``s0 > 0`` continues them from the state rows ``st`` (and ``nz.state``) a
@@ -368,120 +382,157 @@ def _run_block(q0, q1, s0, s1, plant, net, lp, ep, st, out, nz):
     :func:`genomes.mn_noise.noise_bias`, as the per-pair kernel does) instead of
     ``bias_term``.
     """
-    pj, pmu, pm = plant.pj, plant.pmu, plant.pm
-    n_ep = ep.target.shape[0]
-    n_steps = ep.target.shape[1]
-    n_mu = pmu.shape[1]
-    n_in = net.n_sens + net.n_cmd
-    in_stride = st.inc.shape[1]  # n_in padded to whole words (see run_lockstep)
-    n_post = st.v.shape[1]
-    nb = q1 - q0
-    substeps = net.substeps
-    decay_e, decay_i, v_reset, n_ref = net.decay_e, net.decay_i, net.v_reset, net.n_ref
-    n_inter = n_post - n_mu
-    dt = pj[PJ_DT]
-    record = out.record
-    tcol = out.tcol
-    L = st.ring_e.shape[0]
-    # the block's rows as flat views (contiguous: consecutive pairs)
-    phase = st.phase[q0:q1].reshape(nb * in_stride)
-    inc = st.inc[q0:q1].reshape(nb * in_stride)
-    spk_in = st.spk_in[q0:q1].reshape(nb * in_stride)
-    v = st.v[q0:q1].reshape(nb * n_post)
-    i_e = st.i_e[q0:q1].reshape(nb * n_post)
-    i_i = st.i_i[q0:q1].reshape(nb * n_post)
-    refr = st.refr[q0:q1].reshape(nb * n_post)
-    spk_post = st.spk_post[q0:q1].reshape(nb * n_post)
-    n_step = st.n_step[q0:q1].reshape(nb * n_post)
-    dm = lp.decay_m[q0:q1].reshape(nb * n_post)
-    bt = lp.bias_term[q0:q1].reshape(nb * n_post)
-    pe = lp.prop_e[q0:q1].reshape(nb * n_post)
-    pi = lp.prop_i[q0:q1].reshape(nb * n_post)
-    th = lp.theta[q0:q1].reshape(nb * n_post)
-    fired = st.fired[q0]  # the block's delivery scratch (in_stride + n_pre - n_in,)
-    btx = nz.bte[q0:q1].reshape(nb * n_post) if nz.on else bt
-    if nz.on and s0 == 0:
-        for q in range(q0, q1):
-            bq, btq = nz.bte[q], lp.bias_term[q]
-            for i in range(n_post):
-                bq[i] = btq[i]
-            noise_start(q, q % n_ep, nz)
-    if s0 == 0:
-        _start_block(q0, q1, plant, ep, st, n_ep, v_reset, L, phase, v, i_e, i_i, refr, spk_in,
-                     spk_post)
-    n_alive = 0
-    for q in range(q0, q1):
-        if st.iacc[q, I_ALIVE] != 0:
-            n_alive += 1
-    t_sub = s0 * substeps
-    for step in range(s0, s1):
-        if n_alive == 0:
-            break
-        ts = step - s0
+    for q0 in range(qa, qb, block):
+        q1 = min(q0 + block, qb)
+        pj, pmu, pm = plant.pj, plant.pmu, plant.pm
+        n_ep = ep.target.shape[0]
+        n_steps = ep.target.shape[1]
+        n_mu = pmu.shape[1]
+        n_in = net.n_sens + net.n_cmd
+        in_stride = st.inc.shape[1]  # n_in padded to whole words (see run_lockstep)
+        n_post = st.v.shape[1]
+        nb = q1 - q0
+        substeps = net.substeps
+        decay_e, decay_i, v_reset, n_ref = net.decay_e, net.decay_i, net.v_reset, net.n_ref
+        n_inter = n_post - n_mu
+        dt = pj[PJ_DT]
+        record = out.record
+        tcol = out.tcol
+        L = st.ring_e.shape[0]
+        # the block's rows as flat views (contiguous: consecutive pairs)
+        phase = st.phase[q0:q1].reshape(nb * in_stride)
+        inc = st.inc[q0:q1].reshape(nb * in_stride)
+        spk_in = st.spk_in[q0:q1].reshape(nb * in_stride)
+        v = st.v[q0:q1].reshape(nb * n_post)
+        i_e = st.i_e[q0:q1].reshape(nb * n_post)
+        i_i = st.i_i[q0:q1].reshape(nb * n_post)
+        refr = st.refr[q0:q1].reshape(nb * n_post)
+        spk_post = st.spk_post[q0:q1].reshape(nb * n_post)
+        n_step = st.n_step[q0:q1].reshape(nb * n_post)
+        dm = lp.decay_m[q0:q1].reshape(nb * n_post)
+        bt = lp.bias_term[q0:q1].reshape(nb * n_post)
+        pe = lp.prop_e[q0:q1].reshape(nb * n_post)
+        pi = lp.prop_i[q0:q1].reshape(nb * n_post)
+        th = lp.theta[q0:q1].reshape(nb * n_post)
+        fired = st.fired[q0]  # the block's delivery scratch (in_stride + n_pre - n_in,)
+        btx = nz.bte[q0:q1].reshape(nb * n_post) if nz.on else bt
+        if nz.on and s0 == 0:
+            for q in range(q0, q1):
+                bq, btq = nz.bte[q], lp.bias_term[q]
+                for i in range(n_post):
+                    bq[i] = btq[i]
+                noise_start(q, q % n_ep, nz)
+        if s0 == 0:
+            _start_block(q0, q1, plant, ep, st, n_ep, v_reset, L, phase, v, i_e, i_i, refr, spk_in,
+                         spk_post)
+        n_alive = 0
         for q in range(q0, q1):
             if st.iacc[q, I_ALIVE] != 0:
+                n_alive += 1
+        t_sub = s0 * substeps
+        for step in range(s0, s1):
+            if n_alive == 0:
+                break
+            ts = step - s0
+            for q in range(q0, q1):
+                if st.iacc[q, I_ALIVE] != 0:
+                    e = q % n_ep
+                    tr = out.trace[q] if record else out.trace[0]
+                    _lane_before_net(step, ts, ep.target[e, step], q, net, ep, st, out, tr)
+            n_step[:] = 0
+            for s in range(substeps):
+                slot = t_sub % L
+                if nz.on:
+                    for q in range(q0, q1):
+                        if st.iacc[q, I_ALIVE] != 0:
+                            noise_bias(t_sub, q, q // n_ep, q % n_ep, nz, lp.bias_term[q], n_inter,
+                                       nz.bte[q])
+                _encoders(inc, phase, spk_in)
+                _lif(v, i_e, i_i, refr, st.ring_e[slot, q0:q1].reshape(nb * n_post),
+                     st.ring_i[slot, q0:q1].reshape(nb * n_post), spk_post, n_step,
+                     dm, btx, pe, pi, th, decay_e, decay_i, v_reset, n_ref)
+                _deliver(slot, q0, nb, n_in, st.iacc, spk_in, spk_post, fired, lp.w_exc, lp.w_inh,
+                         lp.row_delay, lp.row_sign, net.w, net.delay, st.ring_e, st.ring_i)
+                if record:
+                    for q in range(q0, q1):
+                        if st.iacc[q, I_ALIVE] == 0:
+                            continue
+                        tr = out.trace[q]
+                        sin_q = st.spk_in[q]
+                        spost_q = st.spk_post[q]
+                        for m in range(n_mu):
+                            tr[ts, tcol[TC_MN_SPIKES] + m] += spost_q[n_inter + m]
+                        for j in range(n_in):
+                            tr[ts, tcol[TC_IN_SPIKES] + j] += sin_q[j]
+                t_sub += 1
+            for q in range(q0, q1):
+                if st.iacc[q, I_ALIVE] == 0:
+                    continue
                 e = q % n_ep
                 tr = out.trace[q] if record else out.trace[0]
-                _lane_before_net(step, ts, ep.target[e, step], q, net, ep, st, out, tr)
-        n_step[:] = 0
-        for s in range(substeps):
-            slot = t_sub % L
-            if nz.on:
-                for q in range(q0, q1):
-                    if st.iacc[q, I_ALIVE] != 0:
-                        noise_bias(t_sub, q, q // n_ep, q % n_ep, nz, lp.bias_term[q], n_inter,
-                                   nz.bte[q])
-            _encoders(inc, phase, spk_in)
-            _lif(v, i_e, i_i, refr, st.ring_e[slot, q0:q1].reshape(nb * n_post),
-                 st.ring_i[slot, q0:q1].reshape(nb * n_post), spk_post, n_step,
-                 dm, btx, pe, pi, th, decay_e, decay_i, v_reset, n_ref)
-            _deliver(slot, q0, nb, n_in, st.iacc, spk_in, spk_post, fired, lp.w_exc, lp.w_inh,
-                     lp.row_delay, lp.row_sign, net.w, net.delay, st.ring_e, st.ring_i)
-            if record:
-                for q in range(q0, q1):
-                    if st.iacc[q, I_ALIVE] == 0:
-                        continue
-                    tr = out.trace[q]
-                    sin_q = st.spk_in[q]
-                    spost_q = st.spk_post[q]
-                    for m in range(n_mu):
-                        tr[ts, tcol[TC_MN_SPIKES] + m] += spost_q[n_inter + m]
-                    for j in range(n_in):
-                        tr[ts, tcol[TC_IN_SPIKES] + j] += sin_q[j]
-            t_sub += 1
+                fr = ep.fref[e, 0, step] if ep.has_fref else 0.0
+                if not _lane_after_net(step, ts, ep.target[e, step], ep.ext[e, step], fr, q, plant, ep,
+                                       st, out, tr):
+                    _park(q, v_reset, st)
+                    n_alive -= 1
+            if n_alive == 0:
+                break
         for q in range(q0, q1):
-            if st.iacc[q, I_ALIVE] == 0:
-                continue
-            e = q % n_ep
-            tr = out.trace[q] if record else out.trace[0]
-            fr = ep.fref[e, 0, step] if ep.has_fref else 0.0
-            if not _lane_after_net(step, ts, ep.target[e, step], ep.ext[e, step], fr, q, plant, ep,
-                                   st, out, tr):
-                _park(q, v_reset, st)
-                n_alive -= 1
-        if n_alive == 0:
-            break
-    for q in range(q0, q1):
-        _lane_outputs(q, n_ep, n_steps, n_mu, dt, ep, st, out)
-        smu = out.spikes_mu[q // n_ep, q % n_ep]
-        cq = st.count[q]
-        for m in range(n_mu):
-            smu[m] = cq[m]
+            _lane_outputs(q, n_ep, n_steps, n_mu, dt, ep, st, out)
+            smu = out.spikes_mu[q // n_ep, q % n_ep]
+            cq = st.count[q]
+            for m in range(n_mu):
+                smu[m] = cq[m]
 
 
-def _lockstep_impl(plant, net, lp, ep, st, out, block, nz):
-    """``prange`` over blocks of ``block`` consecutive pairs; see :func:`_run_block`."""
-    n_pairs = st.js.shape[0]
+def _run_blocks(q0, q1, block, s0, s1, args) -> None:
+    """Pairs ``q0 .. q1 - 1`` over steps ``s0 .. s1 - 1`` in blocks of ``block``: one
+    :func:`_run_block` call (compiled, ``nogil``); ``args = (plant, net, lp, ep, st, out, nz)``."""
+    _run_block(q0, q1, block, s0, s1, *args)
+
+
+#: Thread-pool tasks per thread of a parallel call: ranges of whole blocks, handed out
+#: as the threads free up (a block whose lanes diverge early ends early).
+TASKS_PER_THREAD = 4
+
+_POOL: dict = {}
+
+
+def _pool(n: int) -> ThreadPoolExecutor:
+    """This process's pool of ``n`` threads (made again after a fork: threads do not survive it)."""
+    key = (os.getpid(), n)
+    pool = _POOL.get(key)
+    if pool is None:
+        for k in [k for k in _POOL if k[0] != key[0]]:
+            del _POOL[k]  # a forked child's copies of its parent's pools: no threads behind them
+        pool = _POOL[key] = ThreadPoolExecutor(max_workers=n, thread_name_prefix="lockstep")
+    return pool
+
+
+def _block_ranges(n_pairs: int, block: int, n_tasks: int) -> list[tuple[int, int]]:
+    """``n_pairs`` pairs cut into at most ``n_tasks`` ranges ``(q0, q1)`` of whole blocks
+    of ``block`` pairs (the last range ends at ``n_pairs``), as even as whole blocks allow."""
     n_blocks = (n_pairs + block - 1) // block
-    for b in prange(n_blocks):
-        # only a call here: numba 0.68 (parallel=True) drops writes made through a
-        # NamedTuple field in the prange body itself; inside _run_block they land
-        _run_block(b * block, min((b + 1) * block, n_pairs), 0, ep.target.shape[1], plant, net, lp,
-                   ep, st, out, nz)
+    n_tasks = max(1, min(n_tasks, n_blocks))
+    cuts = [(t * n_blocks) // n_tasks * block for t in range(n_tasks)] + [n_pairs]
+    return [(cuts[t], min(cuts[t + 1], n_pairs)) for t in range(n_tasks)]
 
 
-# the parallel build and the serial one (tests compare the two), both cached
-_lockstep_kernel, _lockstep_kernel_serial = parallel_and_serial(_lockstep_impl)
+def _run_all(args, block: int, n_steps: int, threads: int) -> None:
+    """Every pair of the prepared ``args = (plant, net, lp, ep, st, out, nz)`` over the whole
+    episode: in this thread (``threads == 1``), or on a pool of ``threads`` threads,
+    :data:`TASKS_PER_THREAD` ranges of whole blocks each.  Pairs never interact and a
+    block's bits do not depend on its neighbours, so neither the ranges nor the threads
+    that run them change a bit."""
+    n_pairs = int(args[4].js.shape[0])
+    if threads <= 1 or n_pairs <= block:
+        _run_blocks(0, n_pairs, block, 0, n_steps, args)
+        return
+    pool = _pool(threads)
+    futures = [pool.submit(_run_blocks, q0, q1, block, 0, n_steps, args)
+               for q0, q1 in _block_ranges(n_pairs, block, threads * TASKS_PER_THREAD)]
+    for f in futures:
+        f.result()
 
 
 def _c(a, dtype):
@@ -578,8 +629,8 @@ def run_lockstep(net, pj, pmu, pm, theta0, omega0, target, ext_torque, settle_st
     plant, knet, lp, ep, st, out, nz = _prepare(net, pj, pmu, pm, theta0, omega0, target, ext_torque,
                                                 settle_steps, noise, record, n_steps, block,
                                                 force_ref, mn_noise, force_norm)
-    kernel = _lockstep_kernel if parallel else _lockstep_kernel_serial
-    kernel(plant, knet, lp, ep, st, out, int(block), nz)
+    threads = numba.get_num_threads() if parallel else 1
+    _run_all((plant, knet, lp, ep, st, out, nz), int(block), n_steps, threads)
     res = (_scalars(out), out.spikes_mu, out.diverged, (out.trace if record else None))
     return res + (st,) if return_state else res
 
@@ -620,7 +671,7 @@ class TraceChunks:
             for s0 in range(0, self.n_steps, self.chunk_steps):
                 s1 = min(s0 + self.chunk_steps, self.n_steps)
                 out.trace[q] = 0.0  # rows after a divergence stay 0, as in one call
-                _run_block(q, q + 1, s0, s1, plant, knet, lp, ep, st, out, nz)
+                _run_block(q, q + 1, 1, s0, s1, plant, knet, lp, ep, st, out, nz)
                 yield q, s0, out.trace[q, :s1 - s0]
         self._done = True
 
