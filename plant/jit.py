@@ -31,7 +31,8 @@ from pathlib import Path
 
 import numba
 import llvmlite.binding as llvm
-from numba import njit
+from numba import njit, types as nbtypes
+from numba.extending import intrinsic
 
 _ROOT = Path(__file__).resolve().parent.parent
 #: The packages whose files may hold kernels.  They are read as text for the
@@ -191,3 +192,22 @@ def parallel_and_serial(impl):
     par = njit(parallel=True, cache=True, error_model="numpy")(_renamed(impl, "_parallel"))
     ser = njit(parallel=False, cache=True, error_model="numpy")(_renamed(impl, "_serial"))
     return par, ser
+
+
+@intrinsic
+def select(typingctx, cond, a, b):
+    """``a if cond else b`` as one LLVM ``select`` (no branch), for kernels: ``cond`` a
+    boolean, ``a`` and ``b`` of one numba type (the value is exactly ``a`` or ``b``).
+
+    A ternary in a vectorised loop is lowered by numba as branches; where LLVM then
+    keeps a store on each path, the vectoriser makes masked stores of them
+    (``vmaskmovpd``), slow on AMD cores.  A select leaves one plain store.
+    """
+    if not isinstance(cond, nbtypes.Boolean) or a != b:
+        return None
+
+    def codegen(context, builder, signature, args):
+        c, x, y = args
+        return builder.select(c, x, y)
+
+    return a(cond, a, b), codegen

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from plant.jit import law_inline  # first: the numba cache folder keyed by the code version
+from plant.jit import law_inline, select  # first: the numba cache folder keyed by the code version
 from neuroevo.sim.lanes import I_ALIVE, I_K
 
 __all__ = []
@@ -48,6 +48,13 @@ def _lif(v, i_e, i_i, refr, re, ri, spk, n_step, decay_m, bias_term, prop_e, pro
     the step, seed IV.C, as ``genomes.network.or_motor_pulses``) and the episode's spike
     count, which the lane adds up once a step (:func:`_lane_after_net`), for its
     motoneurons only.
+
+    The branches of ``lif_step`` are :func:`plant.jit.select` here, not ternaries, and
+    ``theta`` is read on every path: numba lowers a ternary (and ``and``/``or``) to
+    branches, and LLVM vectorised this loop with masked loads and stores on those paths
+    (``vmaskmovpd``: 8 of them per 8 neurons, slow on AMD cores; seen in the kernel's
+    assembly), 15 % of a seed-pool generation (benchmarks/README.md, session 4).  The
+    values are the same: each select yields exactly one of its two operands.
     """
     for i in range(v.shape[0]):
         ie = i_e[i] + re[i]
@@ -55,11 +62,13 @@ def _lif(v, i_e, i_i, refr, re, ri, spk, n_step, decay_m, bias_term, prop_e, pro
         re[i] = 0.0
         ri[i] = 0.0
         r = refr[i]
+        th = theta[i]
         vi = v[i] * decay_m[i] + bias_term[i] + ie * prop_e[i] + ii * prop_i[i]
         held = r > 0
-        fire = (not held) and vi >= theta[i]
-        v[i] = v_reset if (held or fire) else vi
-        refr[i] = (r - 1) if held else (n_ref if fire else r)
+        fire = (vi >= th) & (r <= 0)
+        v[i] = select(held | fire, v_reset, vi)
+        r1 = np.int64(r)
+        refr[i] = select(held, r1 - 1, select(fire, n_ref, r1))
         i_e[i] = ie * decay_e
         i_i[i] = ii * decay_i
         f = 1 if fire else 0
