@@ -31,7 +31,8 @@ from pathlib import Path
 
 import numba
 import llvmlite.binding as llvm
-from numba import njit
+from numba import njit, types as nbtypes
+from numba.extending import intrinsic
 
 _ROOT = Path(__file__).resolve().parent.parent
 #: The packages whose files may hold kernels.  They are read as text for the
@@ -126,12 +127,25 @@ def configure_numba() -> None:
 
 _law = njit(cache=True, error_model="numpy", _nrt=False)
 _law_inline = njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+_law_nogil = njit(cache=True, error_model="numpy", _nrt=False, nogil=True)
 
 
 def law(fn):
     """``njit(cache=True, error_model="numpy", _nrt=False)`` of ``fn`` (numba configured first)."""
     configure_numba()
     return _law(fn)
+
+
+def law_nogil(fn):
+    """``law`` with ``nogil=True``: a kernel that Python threads run side by side.
+
+    For a kernel entry that a ``concurrent.futures`` pool calls on disjoint parts of
+    its arrays (``neuroevo.sim.lockstep``), instead of a ``parallel=True`` build: numba's
+    parfor lowering of a ``prange`` wrapper re-types and re-optimises everything it
+    calls, a second compile of the whole kernel on a fresh cache.
+    """
+    configure_numba()
+    return _law_nogil(fn)
 
 
 #: ``law`` inlined into its callers by numba itself (``inline="always"``), for
@@ -178,3 +192,22 @@ def parallel_and_serial(impl):
     par = njit(parallel=True, cache=True, error_model="numpy")(_renamed(impl, "_parallel"))
     ser = njit(parallel=False, cache=True, error_model="numpy")(_renamed(impl, "_serial"))
     return par, ser
+
+
+@intrinsic
+def select(typingctx, cond, a, b):
+    """``a if cond else b`` as one LLVM ``select`` (no branch), for kernels: ``cond`` a
+    boolean, ``a`` and ``b`` of one numba type (the value is exactly ``a`` or ``b``).
+
+    A ternary in a vectorised loop is lowered by numba as branches; where LLVM then
+    keeps a store on each path, the vectoriser makes masked stores of them
+    (``vmaskmovpd``), slow on AMD cores.  A select leaves one plain store.
+    """
+    if not isinstance(cond, nbtypes.Boolean) or a != b:
+        return None
+
+    def codegen(context, builder, signature, args):
+        c, x, y = args
+        return builder.select(c, x, y)
+
+    return a(cond, a, b), codegen
