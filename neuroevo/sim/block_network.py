@@ -46,7 +46,7 @@ def _lif(v, i_e, i_i, refr, re, ri, spk, n_step, decay_m, bias_term, prop_e, pro
     ``spk`` gets this sub-step's spikes; ``n_step`` (uint16) counts them over the plant
     step: one narrow stream for both the motor pulse (a motoneuron fired in a sub-step of
     the step, seed IV.C, as ``genomes.network.or_motor_pulses``) and the episode's spike
-    count, which the lane adds up once a step (:func:`_lane_after_net`), for its
+    count, which the lane adds up once a step (:func:`neuroevo.sim.lane_step._lane_after_net`), for its
     motoneurons only.
 
     The branches of ``lif_step`` are :func:`plant.jit.select` here, not ternaries, and

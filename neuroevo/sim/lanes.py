@@ -27,7 +27,7 @@ __all__ = ["LaneParams", "EpisodeArrays", "PairState", "KernelOutputs", "lane_pa
 _KNOWN_METRICS = ("error_rms", "overshoot", "desens", "pain", "effort", "contact", "withdrawal",
                   "limit", "force_cv", "effort_energy", "effort_metabolic")
 assert set(METRIC_NAMES) <= set(_KNOWN_METRICS) and N_METRICS == len(METRIC_NAMES), \
-    "closed_loop's metrics changed: compute the new ones in _lane_after_net / _lane_outputs too"
+    "closed_loop's metrics changed: compute the new ones in lane_step._lane_after_net / _lane_outputs too"
 
 # trace column starts, by name, in the order of trace_columns (one definition of the layout)
 _TRACE_NAMES = tuple(trace_columns(1, 1))
