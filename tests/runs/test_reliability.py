@@ -516,6 +516,9 @@ def test_signal_mid_generation_checkpoints_the_last_complete_one(tmp_path, monke
     its footer, and resume gives the straight run's bits."""
     monkeypatch.setenv("NEUROEVO_TEST_SIGNAL", str(int(signum)))
     run_dir = tmp_path / "b"
+    # the handlers the process had (a job started in the background by a shell without job
+    # control has SIGINT ignored, not Python's default_int_handler): the run must restore them
+    before = (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM))
     with pytest.raises(RunInterrupted) as ei:
         start_run(tiny(9, interval=3), run_dir, progress=False, evaluator=interrupting_evaluator)
     exc = ei.value
@@ -526,7 +529,7 @@ def test_signal_mid_generation_checkpoints_the_last_complete_one(tmp_path, monke
     log = runlog.read_runlog(run_dir)
     assert log.finished and log.last_generation == 4
     assert _no_temp_files(run_dir) == []
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler   # handlers restored
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before  # restored
     resume_run(run_dir, progress=False)
     start_run(tiny(9, interval=3), tmp_path / "a", progress=False)
     _same(tmp_path / "a", run_dir)
