@@ -35,6 +35,10 @@
 #   (4497 s, 2 Dask workers) on a 2-core AMD EPYC shared with four other sessions' test
 #   runs (load average 6-12); its last round, at load 4, took 81-83 s a run, so about
 #   25 min for the 32 runs on a quiet machine (estimated, not measured: benchmarks/README.md).
+# Re-run on a quiet machine (load 1.1-2.3) from tree 391f6df, fresh numba cache: 12 min
+#   wall (701 s; median run 40 s), with study.json, study.md, the champions and the
+#   conditions byte-identical to the committed ones and study.csv equal in every column it
+#   has (the newer tree adds 8 per-level substitution columns).
 name: precision
 description: Size order under precision over force levels 2-20 %, graded pools, free vs sized common drive.
 base: bases/levels_graded.yaml
