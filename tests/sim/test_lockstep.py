@@ -30,6 +30,10 @@ ENCODINGS = {
     "small_no_reflex": {"input_to_motor": False, "n_inter": 5, "n_cmd": 3},
     "no_interneurons": {"n_inter": 0},
     "few_substeps_delay_2": {"substeps": 3, "delay_substeps": 2, "max_delay": 3},
+    # no refractory period: a neuron may fire in consecutive sub-steps, so the reset on
+    # firing is the only thing between one spike and the next (with n_ref >= 1 the held
+    # sub-step resets v again, and a lost reset would not show)
+    "no_refractory": {"t_ref_ms": 0.0},
 }
 
 
