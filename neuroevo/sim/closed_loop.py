@@ -161,6 +161,24 @@ def _finite_net(v, i_e, i_i):
 
 
 @njit(cache=True, error_model="numpy")
+def _diverged_metrics(scal, k, e, n_steps, dt):
+    """The metrics of a diverged episode ``(k, e)`` of ``scal (n_pop, n_ep, N_METRICS)``:
+    each term at its worst (error and overshoot pi [rad], the contact the whole episode
+    ``n_steps * dt`` [s], the rest 1 or -pi).  Shared by both kernels (``lane_step``)."""
+    scal[k, e, M_ERR] = math.pi
+    scal[k, e, M_OVER] = math.pi
+    scal[k, e, M_DESENS] = 1.0
+    scal[k, e, M_PAIN] = 1.0
+    scal[k, e, M_EFFORT] = 1.0
+    scal[k, e, M_CONTACT] = n_steps * dt
+    scal[k, e, M_WITHDRAW] = -math.pi
+    scal[k, e, M_LIMIT] = 1.0
+    scal[k, e, M_FORCE_CV] = 1.0
+    scal[k, e, M_EFFORT_ENERGY] = 1.0
+    scal[k, e, M_EFFORT_METABOLIC] = 1.0
+
+
+@njit(cache=True, error_model="numpy")
 def _run_pair(q, n_ep, pj, pmu, pm, theta0, omega0, target, ext, settle,
               noise, has_noise, fref, has_fref, substeps, dt_n,
               w, delay, decay_m, bias_term, prop_e, prop_i, theta_n,
@@ -360,17 +378,7 @@ def _run_pair(q, n_ep, pj, pmu, pm, theta0, omega0, target, ext, settle,
     if seg_over > over:
         over = seg_over
     if bad:
-        scal[k, e, M_ERR] = math.pi
-        scal[k, e, M_OVER] = math.pi
-        scal[k, e, M_DESENS] = 1.0
-        scal[k, e, M_PAIN] = 1.0
-        scal[k, e, M_EFFORT] = 1.0
-        scal[k, e, M_CONTACT] = n_steps * dt
-        scal[k, e, M_WITHDRAW] = -math.pi
-        scal[k, e, M_LIMIT] = 1.0
-        scal[k, e, M_FORCE_CV] = 1.0
-        scal[k, e, M_EFFORT_ENERGY] = 1.0
-        scal[k, e, M_EFFORT_METABOLIC] = 1.0
+        _diverged_metrics(scal, k, e, n_steps, dt)
         diverged[k, e] = True
         return
     scal[k, e, M_ERR] = math.sqrt(err2 / n_err) if n_err > 0 else 0.0

@@ -20,7 +20,7 @@ from plant.jit import law_inline  # first: the numba cache folder keyed by the c
 from genomes.encoders import encoder_increments
 from neuroevo.sim.closed_loop import (
     OMEGA_MAX, OVERSHOOT_JUMP_RAD, RANGE_TOL, M_CONTACT, M_DESENS, M_EFFORT, M_EFFORT_ENERGY,
-    M_EFFORT_METABOLIC, M_ERR, M_FORCE_CV, M_LIMIT, M_OVER, M_PAIN, M_WITHDRAW,
+    M_EFFORT_METABOLIC, M_ERR, M_FORCE_CV, M_LIMIT, M_OVER, M_PAIN, M_WITHDRAW, _diverged_metrics,
 )
 from neuroevo.sim.block_network import _net_bad
 from neuroevo.sim.lanes import (  # the bundles, their builders and the column indices
@@ -204,17 +204,7 @@ def _lane_outputs(q, n_ep, n_steps, n_mu, dt, ep, st, out):
     if fa[F_SEG_OVER] > over:
         over = fa[F_SEG_OVER]
     if ia[I_BAD] != 0:
-        scal[k, e, M_ERR] = math.pi
-        scal[k, e, M_OVER] = math.pi
-        scal[k, e, M_DESENS] = 1.0
-        scal[k, e, M_PAIN] = 1.0
-        scal[k, e, M_EFFORT] = 1.0
-        scal[k, e, M_CONTACT] = n_steps * dt
-        scal[k, e, M_WITHDRAW] = -math.pi
-        scal[k, e, M_LIMIT] = 1.0
-        scal[k, e, M_FORCE_CV] = 1.0
-        scal[k, e, M_EFFORT_ENERGY] = 1.0
-        scal[k, e, M_EFFORT_METABOLIC] = 1.0
+        _diverged_metrics(scal, k, e, n_steps, dt)
         out.diverged[k, e] = True
         return
     n_err = ia[I_ERR]

@@ -104,6 +104,15 @@ def test_huge_weights_diverge_to_a_finite_worst_score(run_kernel):
         assert np.all(np.isfinite(sc[k])), k
     assert np.all(sc["error_rms"] == math.pi) and np.all(sc["desens"] == 1.0)
     assert np.all(sc["effort"] == 1.0) and np.all(sc["pain"] == 1.0)
+    # every other term at its worst too (closed_loop's docstring): overshoot pi, the contact the
+    # whole 1 s episode, withdrawal -pi, the rest 1; the lockstep kernel writes the same
+    worst = {"overshoot": math.pi, "contact": 1.0, "withdrawal": -math.pi, "limit": 1.0,
+             "force_cv": 1.0, "effort_energy": 1.0, "effort_metabolic": 1.0}
+    for kernel in ("pair", "lockstep"):
+        sck, _, divk, _ = run_kernel(net, p, ep, kernel=kernel)
+        assert divk.all()
+        for k, v in worst.items():
+            assert np.allclose(sck[k], v, rtol=0, atol=1e-12), (kernel, k)
     # a sane network beside it is unaffected
     both = wired(p, [0, None], n_pop=2)
     sc2, _, div2, _ = run_kernel(both, p, ep)
